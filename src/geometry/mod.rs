@@ -1,0 +1,2 @@
+//! Exact geometric predicates, the 3D Delaunay tetrahedrization, the 3D convex hull and
+//! small vector helpers.

@@ -1,0 +1,1 @@
+//! Mesh files: PLY (cell complex) writer and reader, VTU, Gmsh MSH 4.1 and OBJ writers.
