@@ -25,8 +25,8 @@ pub mod geometry;
 pub mod image;
 pub mod io;
 pub mod mesh;
-pub mod quality;
 pub mod progress;
+pub mod quality;
 pub mod rng;
 
 pub use error::{Error, ErrorKind, Result};

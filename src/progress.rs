@@ -54,5 +54,8 @@ impl<'a> Progress<'a> {
 }
 
 fn cancelled(step: &str) -> Error {
-    Error::new(ErrorKind::Cancelled, format!("{step}: cancelled by the progress callback"))
+    Error::new(
+        ErrorKind::Cancelled,
+        format!("{step}: cancelled by the progress callback"),
+    )
 }

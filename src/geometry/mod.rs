@@ -1,2 +1,4 @@
 //! Exact geometric predicates, the 3D Delaunay tetrahedrization, the 3D convex hull and
 //! small vector helpers.
+
+pub mod vec;

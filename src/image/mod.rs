@@ -180,7 +180,10 @@ impl LabelVolume {
             return;
         }
         match &mut self.data {
-            LabelData::U8(v) => v.iter_mut().filter(|x| **x == 0).for_each(|x| *x = bg as u8),
+            LabelData::U8(v) => v
+                .iter_mut()
+                .filter(|x| **x == 0)
+                .for_each(|x| *x = bg as u8),
             LabelData::U16(v) => v
                 .iter_mut()
                 .filter(|x| **x == 0)
