@@ -13,6 +13,7 @@ use crate::{Error, ErrorKind, Result};
 
 pub mod file;
 pub mod inr;
+pub mod tiff;
 
 /// Reads a label image, choosing the reader by the file's magic bytes: gzip (an INR image
 /// inside, `.inr.gz`), `#INRIMAGE-4#{` (`.inr`) or TIFF (`II*\0` / `MM\0*`, `.tif`/`.tiff`).
@@ -23,10 +24,7 @@ pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<LabelVolume
     let head = file::read_head(path, 16)?;
     match file::sniff(&head) {
         Some(file::Format::Gzip | file::Format::Inr) => inr::read_inr(path, options),
-        Some(file::Format::Tiff) => Err(Error::new(
-            ErrorKind::UnsupportedSampleType,
-            format!("{}: TIFF reading is not available yet", path.display()),
-        )),
+        Some(file::Format::Tiff) => tiff::read_tiff(path, options),
         None => Err(Error::new(
             ErrorKind::BadFormat,
             format!(

@@ -1,0 +1,589 @@
+//! Multi-page TIFF label stacks through the `tiff` crate: one page per z slice, 8/16/32-bit
+//! unsigned grayscale, uncompressed, LZW, Deflate or PackBits.
+//!
+//! Voxel size, ImageJ convention: when the first page's ImageDescription starts with
+//! `ImageJ=`, x and y come from XResolution / YResolution (pixels per unit, so the size is
+//! 1 / resolution) and z from the `spacing=` line; `unit=` converts nm / mm / cm / m to µm
+//! (micron, um and µm are taken as is). Without ImageJ metadata the voxel size is 1 µm.
+//! [`write_tiff`] writes the same metadata, so Fiji and this reader get the voxel size back.
+//! ImageJ's "virtual" big stacks (one IFD followed by raw slices) are not supported.
+
+use std::io::{BufReader, BufWriter, Seek, Write};
+use std::path::Path;
+
+use ::tiff::decoder::{Decoder, DecodingResult};
+use ::tiff::encoder::colortype::{ColorType as EncColorType, Gray8, Gray16, Gray32};
+use ::tiff::encoder::compression::DeflateLevel;
+use ::tiff::encoder::{Compression, Rational, TiffEncoder, TiffKind, TiffValue};
+use ::tiff::tags::Tag;
+use ::tiff::{ColorType, TiffError};
+
+use super::file;
+use super::{LabelData, LabelVolume, LoadOptions};
+use crate::{Error, ErrorKind, Result};
+
+/// Compression of the pages written by [`write_tiff_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TiffCompression {
+    /// No compression.
+    None,
+    /// LZW.
+    Lzw,
+    /// Deflate ("ZIP" in ImageJ), the default: label images compress very well.
+    #[default]
+    Deflate,
+    /// PackBits run-length encoding.
+    PackBits,
+}
+
+impl TiffCompression {
+    fn to_encoder(self) -> Compression {
+        match self {
+            TiffCompression::None => Compression::Uncompressed,
+            TiffCompression::Lzw => Compression::Lzw,
+            TiffCompression::Deflate => Compression::Deflate(DeflateLevel::Fast),
+            TiffCompression::PackBits => Compression::Packbits,
+        }
+    }
+}
+
+/// Reads a multi-page TIFF label stack (one page per z slice) and applies `options`.
+pub fn read_tiff(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
+    let reader = BufReader::with_capacity(1 << 20, file::open(path)?);
+    let mut decoder = Decoder::new(reader).map_err(|e| tiff_error(path, e))?;
+    let (nx, ny, bits) = page_format(&mut decoder, path, 0)?;
+    let voxel_size = voxel_size_from_metadata(&mut decoder, path)?;
+    let nz = count_pages(&mut decoder, path)?;
+    let shape = [nx, ny, nz];
+    let count = file::checked_voxel_count(
+        shape,
+        bits / 8,
+        options,
+        &format!("{} (TIFF)", path.display()),
+    )?;
+    let data = read_pages(&mut decoder, path, shape, bits, count)?;
+    let mut volume = LabelVolume::new(shape, voxel_size, options.background, data)
+        .map_err(|e| Error::new(e.kind, format!("{}: {}", path.display(), e.message)))?;
+    volume.apply_load_options(options)?;
+    Ok(volume)
+}
+
+/// Width, height and bits per sample of the current page, which must be single-sample
+/// unsigned grayscale of 8, 16 or 32 bits.
+fn page_format<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+    page: usize,
+) -> Result<(usize, usize, usize)> {
+    let (w, h) = decoder.dimensions().map_err(|e| tiff_error(path, e))?;
+    let color = decoder.colortype().map_err(|e| tiff_error(path, e))?;
+    let bits = match color {
+        ColorType::Gray(b @ (8 | 16 | 32)) => b as usize,
+        other => {
+            return Err(Error::new(
+                ErrorKind::UnsupportedSampleType,
+                format!(
+                    "{}: TIFF page {page} is {other:?}; label stacks must be single-sample \
+                     8, 16 or 32-bit grayscale",
+                    path.display()
+                ),
+            ));
+        }
+    };
+    Ok((w as usize, h as usize, bits))
+}
+
+/// Number of pages (IFDs) in the file; leaves the decoder on the first page.
+fn count_pages<R: std::io::Read + Seek>(decoder: &mut Decoder<R>, path: &Path) -> Result<usize> {
+    let mut pages = 1;
+    while decoder.more_images() {
+        decoder.next_image().map_err(|e| tiff_error(path, e))?;
+        pages += 1;
+    }
+    decoder.seek_to_image(0).map_err(|e| tiff_error(path, e))?;
+    Ok(pages)
+}
+
+/// Decodes every page into one buffer of `count` samples (x fastest, one page per z).
+fn read_pages<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+    shape: [usize; 3],
+    bits: usize,
+    count: usize,
+) -> Result<LabelData> {
+    let mut data = match bits {
+        8 => LabelData::U8(Vec::with_capacity(count)),
+        16 => LabelData::U16(Vec::with_capacity(count)),
+        _ => LabelData::U32(Vec::with_capacity(count)),
+    };
+    let mut page_buf = DecodingResult::U8(Vec::new());
+    for page in 0..shape[2] {
+        if page > 0 {
+            decoder.next_image().map_err(|e| tiff_error(path, e))?;
+            let format = page_format(decoder, path, page)?;
+            if format != (shape[0], shape[1], bits) {
+                return Err(Error::new(
+                    ErrorKind::BadFormat,
+                    format!(
+                        "{}: TIFF page {page} is {}x{} with {} bits, page 0 is {}x{} with {bits} bits",
+                        path.display(),
+                        format.0,
+                        format.1,
+                        format.2,
+                        shape[0],
+                        shape[1]
+                    ),
+                ));
+            }
+        }
+        decoder
+            .read_image_to_buffer(&mut page_buf)
+            .map_err(|e| tiff_error(path, e))?;
+        append_page(&mut data, &page_buf, shape[0] * shape[1], path, page)?;
+    }
+    Ok(data)
+}
+
+/// Appends one decoded page to `data`, refusing signed or floating-point samples.
+fn append_page(
+    data: &mut LabelData,
+    page: &DecodingResult,
+    page_len: usize,
+    path: &Path,
+    index: usize,
+) -> Result<()> {
+    let appended = match (data, page) {
+        (LabelData::U8(d), DecodingResult::U8(p)) => extend_exact(d, p, page_len),
+        (LabelData::U16(d), DecodingResult::U16(p)) => extend_exact(d, p, page_len),
+        (LabelData::U32(d), DecodingResult::U32(p)) => extend_exact(d, p, page_len),
+        _ => {
+            return Err(Error::new(
+                ErrorKind::UnsupportedSampleType,
+                format!(
+                    "{}: TIFF page {index} holds signed or floating-point samples; \
+                     labels must be unsigned integers",
+                    path.display()
+                ),
+            ));
+        }
+    };
+    if appended {
+        Ok(())
+    } else {
+        Err(Error::new(
+            ErrorKind::Truncated,
+            format!(
+                "{}: TIFF page {index} decoded to too few samples",
+                path.display()
+            ),
+        ))
+    }
+}
+
+/// Appends the first `len` samples of `page` to `out`; false when the page is shorter.
+fn extend_exact<T: Copy>(out: &mut Vec<T>, page: &[T], len: usize) -> bool {
+    match page.get(..len) {
+        Some(p) => {
+            out.extend_from_slice(p);
+            true
+        }
+        None => false,
+    }
+}
+
+/// Voxel size (µm) from the ImageJ metadata of the first page, 1 µm when there is none.
+fn voxel_size_from_metadata<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+) -> Result<[f64; 3]> {
+    let description = match decoder.find_tag(Tag::ImageDescription) {
+        Ok(Some(::tiff::decoder::ifd::Value::Ascii(s))) => s,
+        Ok(_) => return Ok([1.0; 3]),
+        Err(e) => return Err(tiff_error(path, e)),
+    };
+    let Some(imagej) = ImageJDescription::parse(&description) else {
+        return Ok([1.0; 3]);
+    };
+    let scale = imagej.unit_to_micron();
+    let x = resolution_to_size(decoder, Tag::XResolution, path)?;
+    let y = resolution_to_size(decoder, Tag::YResolution, path)?;
+    let z = imagej.spacing.unwrap_or(1.0);
+    let size = [x * scale, y * scale, z * scale];
+    if size.iter().any(|v| !v.is_finite() || *v <= 0.0) {
+        return Err(Error::new(
+            ErrorKind::BadFormat,
+            format!(
+                "{}: ImageJ metadata give a non-positive voxel size {size:?}",
+                path.display()
+            ),
+        ));
+    }
+    Ok(size)
+}
+
+/// 1 / resolution for the X or Y resolution tag (1 when absent).
+fn resolution_to_size<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    tag: Tag,
+    path: &Path,
+) -> Result<f64> {
+    use ::tiff::decoder::ifd::Value;
+    let resolution = match decoder.find_tag(tag).map_err(|e| tiff_error(path, e))? {
+        None => return Ok(1.0),
+        Some(Value::Rational(n, d)) if d != 0 => n as f64 / d as f64,
+        Some(Value::Float(f)) => f as f64,
+        Some(Value::Double(f)) => f,
+        Some(other) => {
+            return Err(Error::new(
+                ErrorKind::BadFormat,
+                format!("{}: TIFF {tag:?} is {other:?}", path.display()),
+            ));
+        }
+    };
+    if resolution.is_finite() && resolution > 0.0 {
+        Ok(1.0 / resolution)
+    } else {
+        Err(Error::new(
+            ErrorKind::BadFormat,
+            format!(
+                "{}: TIFF {tag:?} = {resolution} is not positive",
+                path.display()
+            ),
+        ))
+    }
+}
+
+/// The fields of an ImageJ ImageDescription that give the voxel size.
+#[derive(Debug, Clone, PartialEq)]
+struct ImageJDescription {
+    spacing: Option<f64>,
+    unit: Option<String>,
+}
+
+impl ImageJDescription {
+    /// Parses `ImageJ=…\nkey=value…`; `None` when the text is not ImageJ metadata.
+    fn parse(text: &str) -> Option<Self> {
+        if !text.starts_with("ImageJ=") {
+            return None;
+        }
+        let mut spacing = None;
+        let mut unit = None;
+        for line in text.lines() {
+            match line.split_once('=') {
+                Some(("spacing", v)) => spacing = v.trim().parse::<f64>().ok(),
+                Some(("unit", v)) => unit = Some(v.trim().to_string()),
+                _ => {}
+            }
+        }
+        Some(ImageJDescription { spacing, unit })
+    }
+
+    /// Factor converting the ImageJ unit to µm (1 for micron or an unknown unit).
+    fn unit_to_micron(&self) -> f64 {
+        match self.unit.as_deref() {
+            Some("nm") => 1e-3,
+            Some("mm") => 1e3,
+            Some("cm") => 1e4,
+            Some("m") => 1e6,
+            _ => 1.0,
+        }
+    }
+}
+
+/// Maps a `tiff` crate error to the library's error kinds.
+fn tiff_error(path: &Path, e: TiffError) -> Error {
+    let p = path.display();
+    match e {
+        TiffError::IoError(io) => file::io_error(path, "reading TIFF", io),
+        TiffError::FormatError(f) => {
+            Error::new(ErrorKind::BadFormat, format!("{p}: malformed TIFF: {f}"))
+        }
+        TiffError::UnsupportedError(u) => Error::new(
+            ErrorKind::UnsupportedSampleType,
+            format!("{p}: unsupported TIFF feature: {u}"),
+        ),
+        TiffError::LimitsExceeded | TiffError::IntSizeError => {
+            Error::new(ErrorKind::TooLarge, format!("{p}: TIFF too large: {e}"))
+        }
+        other => Error::new(ErrorKind::BadFormat, format!("{p}: TIFF error: {other}")),
+    }
+}
+
+/// Writes `volume` as a Deflate-compressed multi-page TIFF with ImageJ metadata.
+pub fn write_tiff(volume: &LabelVolume, path: &Path) -> Result<()> {
+    write_tiff_with(volume, path, TiffCompression::default())
+}
+
+/// Data above this size go to a BigTIFF file (classic TIFF offsets are 32-bit).
+const BIGTIFF_THRESHOLD: u64 = 0xF000_0000;
+
+/// Writes `volume` as a multi-page TIFF (one page per z slice) with `compression` and the
+/// ImageJ metadata giving the voxel size (resolution = 1 / voxel size, `spacing`, `unit=micron`).
+pub fn write_tiff_with(
+    volume: &LabelVolume,
+    path: &Path,
+    compression: TiffCompression,
+) -> Result<()> {
+    let [nx, ny, _] = volume.shape();
+    if u32::try_from(nx).is_err() || u32::try_from(ny).is_err() {
+        return Err(Error::new(
+            ErrorKind::TooLarge,
+            format!(
+                "{}: slices {nx}x{ny} are too large for TIFF",
+                path.display()
+            ),
+        ));
+    }
+    let mut out = BufWriter::with_capacity(1 << 20, file::create(path)?);
+    let bytes = (volume.len() * volume.data().bytes_per_sample()) as u64;
+    let err = |e| tiff_error(path, e);
+    if bytes > BIGTIFF_THRESHOLD {
+        let mut enc = TiffEncoder::new_big(&mut out)
+            .map_err(err)?
+            .with_compression(compression.to_encoder());
+        write_volume(&mut enc, volume).map_err(err)?;
+    } else {
+        let mut enc = TiffEncoder::new(&mut out)
+            .map_err(err)?
+            .with_compression(compression.to_encoder());
+        write_volume(&mut enc, volume).map_err(err)?;
+    }
+    out.flush()
+        .map_err(|e| file::io_error(path, "writing TIFF", e))
+}
+
+/// Writes all the slices of `volume` in its native sample width.
+fn write_volume<W: Write + Seek, K: TiffKind>(
+    enc: &mut TiffEncoder<W, K>,
+    volume: &LabelVolume,
+) -> ::tiff::TiffResult<()> {
+    match volume.data() {
+        LabelData::U8(v) => write_slices::<_, K, Gray8>(enc, volume, v),
+        LabelData::U16(v) => write_slices::<_, K, Gray16>(enc, volume, v),
+        LabelData::U32(v) => write_slices::<_, K, Gray32>(enc, volume, v),
+    }
+}
+
+/// Writes the z slices of `samples` as pages of colour type `C`, with the ImageJ metadata.
+fn write_slices<W: Write + Seek, K: TiffKind, C: EncColorType>(
+    enc: &mut TiffEncoder<W, K>,
+    volume: &LabelVolume,
+    samples: &[C::Inner],
+) -> ::tiff::TiffResult<()>
+where
+    [C::Inner]: TiffValue,
+{
+    let [nx, ny, nz] = volume.shape();
+    let [vx, vy, vz] = volume.voxel_size();
+    let description =
+        format!("ImageJ=1.54f\nimages={nz}\nslices={nz}\nunit=micron\nspacing={vz}\nloop=false\n");
+    for (z, slice) in samples.chunks(nx * ny).enumerate() {
+        let mut image = enc.new_image::<C>(nx as u32, ny as u32)?;
+        if z == 0 {
+            image
+                .encoder()
+                .write_tag(Tag::ImageDescription, description.as_str())?;
+        }
+        image.x_resolution(size_to_resolution(vx));
+        image.y_resolution(size_to_resolution(vy));
+        image.write_data(slice)?;
+    }
+    Ok(())
+}
+
+/// The resolution (pixels per µm) of a voxel size `size` as a rational n/d, as exact as
+/// 32-bit numerators and denominators allow.
+fn size_to_resolution(size: f64) -> Rational {
+    // resolution = 1 / size = scale / (size * scale); pick the largest power-of-ten scale
+    // keeping both terms in u32.
+    let mut scale = 1e9f64;
+    while scale > 1.0 && size * scale > u32::MAX as f64 {
+        scale /= 10.0;
+    }
+    let d = (size * scale).round().clamp(1.0, u32::MAX as f64) as u32;
+    Rational { n: scale as u32, d }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::file::test_util::TempFile;
+
+    fn sample_volume(bits: usize) -> LabelVolume {
+        let shape = [7, 5, 4];
+        let n = 7 * 5 * 4;
+        let data = match bits {
+            8 => LabelData::U8((0..n).map(|i| (i % 9 + 1) as u8).collect()),
+            16 => LabelData::U16((0..n).map(|i| (i * 613 % 65535 + 1) as u16).collect()),
+            _ => LabelData::U32((0..n).map(|i| (i as u32) * 1_000_003 + 1).collect()),
+        };
+        LabelVolume::new(shape, [0.194704, 0.25, 0.8], 1, data).unwrap()
+    }
+
+    #[test]
+    fn round_trips_every_width_and_compression_with_voxel_size() {
+        for bits in [8, 16, 32] {
+            let vol = sample_volume(bits);
+            for c in [
+                TiffCompression::None,
+                TiffCompression::Lzw,
+                TiffCompression::Deflate,
+                TiffCompression::PackBits,
+            ] {
+                let f = TempFile::new(".tif");
+                write_tiff_with(&vol, &f.0, c).unwrap();
+                let back = read_tiff(&f.0, &LoadOptions::default()).unwrap();
+                assert_eq!(back.shape(), vol.shape(), "{bits} {c:?}");
+                assert_eq!(back.data(), vol.data(), "{bits} {c:?}");
+                for (a, b) in back.voxel_size().iter().zip(vol.voxel_size()) {
+                    assert!((a - b).abs() < 1e-9 * b, "{bits} {c:?}: {a} vs {b}");
+                }
+                let loaded = crate::image::load(&f.0, &LoadOptions::default()).unwrap();
+                assert_eq!(loaded, back);
+            }
+        }
+    }
+
+    #[test]
+    fn the_compression_tag_is_the_requested_one() {
+        let vol = sample_volume(16);
+        for (c, tag) in [
+            (TiffCompression::None, 1u16),
+            (TiffCompression::Lzw, 5),
+            (TiffCompression::Deflate, 8),
+            (TiffCompression::PackBits, 32773),
+        ] {
+            let f = TempFile::new(".tif");
+            write_tiff_with(&vol, &f.0, c).unwrap();
+            let mut d = Decoder::new(std::fs::File::open(&f.0).unwrap()).unwrap();
+            assert_eq!(
+                d.get_tag_u32(Tag::Compression).unwrap(),
+                tag as u32,
+                "{c:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn plain_tiff_without_imagej_metadata_has_unit_voxels() {
+        let f = TempFile::new(".tif");
+        {
+            let mut enc = TiffEncoder::new(std::fs::File::create(&f.0).unwrap()).unwrap();
+            for z in 0..3u16 {
+                enc.write_image::<Gray16>(2, 2, &[z, z + 1, z + 2, 0])
+                    .unwrap();
+            }
+        }
+        let v = read_tiff(&f.0, &LoadOptions::default()).unwrap();
+        assert_eq!(v.shape(), [2, 2, 3]);
+        assert_eq!(v.voxel_size(), [1.0; 3]);
+        assert_eq!(v.label(1, 0, 2), 3);
+        assert_eq!(v.label(1, 1, 2), 1, "label 0 merged into background 1");
+    }
+
+    #[test]
+    fn parses_imagej_units() {
+        let d = ImageJDescription::parse("ImageJ=1.53t\nimages=4\nunit=nm\nspacing=250\n").unwrap();
+        assert_eq!(d.spacing, Some(250.0));
+        assert_eq!(d.unit_to_micron(), 1e-3);
+        assert!(ImageJDescription::parse("made by a scanner").is_none());
+    }
+
+    #[test]
+    fn rejects_float_signed_and_rgb() {
+        use ::tiff::encoder::colortype::{Gray32Float, GrayI16, RGB8};
+        let float = TempFile::new(".tif");
+        TiffEncoder::new(std::fs::File::create(&float.0).unwrap())
+            .unwrap()
+            .write_image::<Gray32Float>(2, 1, &[1.0, 2.0])
+            .unwrap();
+        let signed = TempFile::new(".tif");
+        TiffEncoder::new(std::fs::File::create(&signed.0).unwrap())
+            .unwrap()
+            .write_image::<GrayI16>(2, 1, &[1, -2])
+            .unwrap();
+        let rgb = TempFile::new(".tif");
+        TiffEncoder::new(std::fs::File::create(&rgb.0).unwrap())
+            .unwrap()
+            .write_image::<RGB8>(1, 1, &[1, 2, 3])
+            .unwrap();
+        for f in [&float, &signed, &rgb] {
+            let e = read_tiff(&f.0, &LoadOptions::default()).unwrap_err();
+            assert_eq!(e.kind, ErrorKind::UnsupportedSampleType, "{}", e.message);
+        }
+    }
+
+    #[test]
+    fn pages_of_different_sizes_are_bad_format() {
+        let f = TempFile::new(".tif");
+        {
+            let mut enc = TiffEncoder::new(std::fs::File::create(&f.0).unwrap()).unwrap();
+            enc.write_image::<Gray8>(2, 2, &[1, 2, 3, 4]).unwrap();
+            enc.write_image::<Gray8>(3, 1, &[1, 2, 3]).unwrap();
+        }
+        let e = read_tiff(&f.0, &LoadOptions::default()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::BadFormat, "{}", e.message);
+        let mixed = TempFile::new(".tif");
+        {
+            let mut enc = TiffEncoder::new(std::fs::File::create(&mixed.0).unwrap()).unwrap();
+            enc.write_image::<Gray8>(1, 1, &[1]).unwrap();
+            enc.write_image::<Gray16>(1, 1, &[1]).unwrap();
+        }
+        let e = read_tiff(&mixed.0, &LoadOptions::default()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::BadFormat, "{}", e.message);
+    }
+
+    #[test]
+    fn truncated_and_garbage_tiffs_fail_cleanly() {
+        let vol = sample_volume(16);
+        let f = TempFile::new(".tif");
+        write_tiff_with(&vol, &f.0, TiffCompression::None).unwrap();
+        let bytes = std::fs::read(&f.0).unwrap();
+        let cut = TempFile::new(".tif");
+        std::fs::write(&cut.0, &bytes[..bytes.len() / 3]).unwrap();
+        let e = read_tiff(&cut.0, &LoadOptions::default()).unwrap_err();
+        assert!(
+            matches!(e.kind, ErrorKind::Truncated | ErrorKind::BadFormat),
+            "{:?} {}",
+            e.kind,
+            e.message
+        );
+        let garbage = TempFile::new(".tif");
+        std::fs::write(&garbage.0, b"II*\0\xff\xff\xff\x7f junk").unwrap();
+        let e = read_tiff(&garbage.0, &LoadOptions::default()).unwrap_err();
+        assert!(
+            matches!(e.kind, ErrorKind::Truncated | ErrorKind::BadFormat),
+            "{:?} {}",
+            e.kind,
+            e.message
+        );
+        let missing = TempFile::new(".tif");
+        let e = read_tiff(&missing.0, &LoadOptions::default()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::FileNotFound);
+    }
+
+    #[test]
+    fn memory_limit_applies_to_tiff() {
+        let vol = sample_volume(32);
+        let f = TempFile::new(".tif");
+        write_tiff(&vol, &f.0).unwrap();
+        let opts = LoadOptions {
+            memory_limit: 100,
+            ..LoadOptions::default()
+        };
+        assert_eq!(
+            read_tiff(&f.0, &opts).unwrap_err().kind,
+            ErrorKind::TooLarge
+        );
+    }
+
+    #[test]
+    fn resolution_rationals_are_precise() {
+        for size in [0.194704, 0.40049, 1.0, 100.0, 1.33333, 3000.0, 1e-4] {
+            let r = size_to_resolution(size);
+            let back = r.d as f64 / r.n as f64;
+            assert!((back - size).abs() <= 1e-6 * size, "{size} -> {back}");
+        }
+    }
+}
