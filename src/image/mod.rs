@@ -13,6 +13,8 @@ use crate::{Error, ErrorKind, Result};
 
 pub mod file;
 pub mod inr;
+pub mod power_grid;
+pub mod synth;
 pub mod tiff;
 
 /// Reads a label image, choosing the reader by the file's magic bytes: gzip (an INR image

@@ -1,0 +1,782 @@
+//! Synthetic tissues for tests, demos and calibration, with a seed for reproducibility.
+//!
+//! * [`dome_tissue`]: a power diagram (weighted Voronoi) of seeds filling a meristem-like
+//!   dome — a sphere cap cut flat at `base_z` (0 = the tissue touches the z = 0 face like a
+//!   cropped stack). Knobs make it as hard as real tissue for a plain Delaunay of the
+//!   barycenters: weight spread (unequal cell sizes), anisotropy (cells flattened along an
+//!   axis) and a smooth spatial warp (curved walls).
+//! * [`sphere_tissue`]: the reference's `sphere_tissue_image` — a centre ball (label 2) in
+//!   one or more shells of cells spread on spheres by repulsion, background 1.
+//!
+//! Labels: background 1, cells numbered consecutively from 2 in seed order; seeds that end
+//! up with no voxel are dropped, so every returned seed's label exists in the volume.
+//! Labelling is parallel over z-slices and deterministic; it uses [`PowerGrid`] buckets,
+//! not a scan of every seed per voxel.
+
+use rayon::prelude::*;
+
+use super::power_grid::PowerGrid;
+use super::{LabelData, LabelVolume};
+use crate::rng::Rng;
+use crate::{Error, ErrorKind, Result};
+
+/// The background label of synthetic tissues.
+pub const SYNTH_BACKGROUND: u32 = 1;
+
+/// A cell seed of a synthetic tissue.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seed {
+    /// The cell's label in the volume.
+    pub label: u32,
+    /// Seed position (µm), before the warp (the warped cell surrounds it only roughly).
+    pub position: [f64; 3],
+    /// Power-diagram weight (µm², in the anisotropy-scaled space).
+    pub weight: f64,
+}
+
+/// A generated tissue: the label volume and the seeds of its cells.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthTissue {
+    /// The label image (background [`SYNTH_BACKGROUND`], cells from 2).
+    pub volume: LabelVolume,
+    /// One seed per cell present in the volume, in label order.
+    pub seeds: Vec<Seed>,
+}
+
+/// Parameters of [`dome_tissue`]. All lengths in µm unless said otherwise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthParams {
+    /// Random seed: same parameters and seed, same tissue.
+    pub seed: u64,
+    /// Image size [nx, ny, nz] in voxels.
+    pub shape: [usize; 3],
+    /// Voxel size [vx, vy, vz].
+    pub voxel_size: [f64; 3],
+    /// Minimum distance between seeds (in the anisotropy-scaled space), ≈ the cell diameter.
+    pub cell_size: f64,
+    /// Weight spread: weights are uniform in [0, `weight_spread`·`cell_size`²). 0 gives a
+    /// plain Voronoi diagram; larger values make cell sizes more unequal.
+    pub weight_spread: f64,
+    /// Relative cell extent along x, y, z (1 = isotropic; e.g. z 0.6 flattens cells along z).
+    /// Distances are measured on (x/ax, y/ay, z/az).
+    pub anisotropy: [f64; 3],
+    /// Amplitude of the smooth warp of the cell partition (0 = flat walls).
+    pub warp_amplitude: f64,
+    /// Wavelength of the warp's sine waves.
+    pub warp_wavelength: f64,
+    /// Dome radius as a fraction of half the smaller of the x and y extents.
+    pub dome_radius: f64,
+    /// Gap between the dome top and the top face, as a fraction of the z extent.
+    pub dome_top_margin: f64,
+    /// Height of the flat cut at the bottom of the dome, as a fraction of the z extent;
+    /// 0 makes the tissue touch the z = 0 face (cells cut open there, like a cropped stack).
+    pub base_z: f64,
+}
+
+impl Default for SynthParams {
+    /// A small quick tissue for unit tests: 64×64×48 voxels of 0.5 µm, about 60 cells,
+    /// isotropic, no warp, a little weight spread, the dome standing 2 µm above z = 0.
+    fn default() -> Self {
+        SynthParams {
+            seed: 1,
+            shape: [64, 64, 48],
+            voxel_size: [0.5; 3],
+            cell_size: 6.0,
+            weight_spread: 0.1,
+            anisotropy: [1.0; 3],
+            warp_amplitude: 0.0,
+            warp_wavelength: 15.0,
+            dome_radius: 0.95,
+            dome_top_margin: 0.05,
+            base_z: 0.1,
+        }
+    }
+}
+
+impl SynthParams {
+    /// A harder tissue (about 350 cells at 160×160×128 voxels of 0.25 µm): cells flattened
+    /// along z (0.7), unequal (weight spread 0.35), walls warped by a third of a cell over
+    /// 2.5 cells, the dome touching the z = 0 face. The DRACO calibration tunes these knobs.
+    pub fn hard(seed: u64) -> Self {
+        SynthParams {
+            seed,
+            shape: [160, 160, 128],
+            voxel_size: [0.25; 3],
+            cell_size: 4.2,
+            weight_spread: 0.35,
+            anisotropy: [1.0, 1.0, 0.7],
+            warp_amplitude: 1.4,
+            warp_wavelength: 10.5,
+            dome_radius: 0.95,
+            dome_top_margin: 0.04,
+            base_z: 0.0,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if self.shape.contains(&0) {
+            return Err(Error::invalid(format!(
+                "synthetic tissue shape {:?} has a zero",
+                self.shape
+            )));
+        }
+        super::voxel_count(self.shape)?;
+        let checks = [
+            (self.voxel_size.iter().all(|&v| positive(v)), "voxel_size"),
+            (positive(self.cell_size), "cell_size"),
+            (
+                self.weight_spread.is_finite() && self.weight_spread >= 0.0,
+                "weight_spread",
+            ),
+            (self.anisotropy.iter().all(|&v| positive(v)), "anisotropy"),
+            (
+                self.warp_amplitude.is_finite() && self.warp_amplitude >= 0.0,
+                "warp_amplitude",
+            ),
+            (positive(self.warp_wavelength), "warp_wavelength"),
+            (positive(self.dome_radius), "dome_radius"),
+            (
+                (0.0..1.0).contains(&self.dome_top_margin),
+                "dome_top_margin",
+            ),
+            ((0.0..1.0).contains(&self.base_z), "base_z"),
+        ];
+        for (ok, name) in checks {
+            if !ok {
+                return Err(Error::invalid(format!(
+                    "synthetic tissue parameter {name} is out of range: {self:?}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The dome in µm: a ball cut by the plane z = `base`.
+#[derive(Debug, Clone, Copy)]
+struct Dome {
+    center: [f64; 3],
+    radius: f64,
+    base: f64,
+}
+
+impl Dome {
+    fn of(p: &SynthParams) -> Self {
+        let ext: [f64; 3] = std::array::from_fn(|a| (p.shape[a] - 1) as f64 * p.voxel_size[a]);
+        let radius = p.dome_radius * 0.5 * ext[0].min(ext[1]);
+        let top = ext[2] * (1.0 - p.dome_top_margin);
+        Dome {
+            center: [ext[0] / 2.0, ext[1] / 2.0, top - radius],
+            radius,
+            base: ext[2] * p.base_z,
+        }
+    }
+
+    fn contains(&self, x: [f64; 3]) -> bool {
+        let d: f64 = (0..3).map(|a| (x[a] - self.center[a]).powi(2)).sum();
+        x[2] >= self.base && d <= self.radius * self.radius
+    }
+
+    /// Bounding box of the dome.
+    fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let lo = [
+            self.center[0] - self.radius,
+            self.center[1] - self.radius,
+            self.base.max(self.center[2] - self.radius),
+        ];
+        let hi = [
+            self.center[0] + self.radius,
+            self.center[1] + self.radius,
+            self.center[2] + self.radius,
+        ];
+        (lo, hi)
+    }
+}
+
+/// A smooth displacement field: per component, a sum of three sine waves of random
+/// directions and phases with wavelength λ, scaled so each component has RMS `amplitude`/√3·…
+#[derive(Debug, Clone)]
+struct Warp {
+    amplitude: f64,
+    waves: [[([f64; 3], f64); 3]; 3],
+}
+
+impl Warp {
+    fn new(rng: &mut Rng, amplitude: f64, wavelength: f64) -> Self {
+        let k = std::f64::consts::TAU / wavelength;
+        let waves = std::array::from_fn(|_| {
+            std::array::from_fn(|_| {
+                let dir = random_unit_vector(rng);
+                (
+                    [dir[0] * k, dir[1] * k, dir[2] * k],
+                    rng.uniform(0.0, std::f64::consts::TAU),
+                )
+            })
+        });
+        Warp { amplitude, waves }
+    }
+
+    fn apply(&self, x: [f64; 3]) -> [f64; 3] {
+        if self.amplitude == 0.0 {
+            return x;
+        }
+        let scale = self.amplitude / 3.0f64.sqrt();
+        std::array::from_fn(|c| {
+            let s: f64 = self.waves[c]
+                .iter()
+                .map(|(k, phase)| (k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + phase).sin())
+                .sum();
+            x[c] + scale * s
+        })
+    }
+}
+
+fn random_unit_vector(rng: &mut Rng) -> [f64; 3] {
+    loop {
+        let v = [rng.normal(), rng.normal(), rng.normal()];
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if n > 1e-9 {
+            return [v[0] / n, v[1] / n, v[2] / n];
+        }
+    }
+}
+
+/// Generates a dome tissue (see the module doc and [`SynthParams`]).
+pub fn dome_tissue(params: &SynthParams) -> Result<SynthTissue> {
+    params.validate()?;
+    let dome = Dome::of(params);
+    if dome.radius <= 0.0 || dome.center[2] + dome.radius <= dome.base {
+        return Err(Error::invalid(format!(
+            "synthetic dome is empty: {params:?}"
+        )));
+    }
+    let mut rng = Rng::new(params.seed);
+    let scale = params.anisotropy;
+    let to_metric = |x: [f64; 3]| [x[0] / scale[0], x[1] / scale[1], x[2] / scale[2]];
+    let positions = sample_seeds(&mut rng, &dome, params.cell_size, &to_metric)?;
+    let weights: Vec<f64> = positions
+        .iter()
+        .map(|_| rng.next_f64() * params.weight_spread * params.cell_size * params.cell_size)
+        .collect();
+    let warp = Warp::new(&mut rng, params.warp_amplitude, params.warp_wavelength);
+    let sites: Vec<[f64; 3]> = positions.iter().map(|&x| to_metric(x)).collect();
+    let (lo, hi) = dome.bounds();
+    let margin = 2.0 * params.warp_amplitude;
+    let grid = PowerGrid::new(
+        &sites,
+        &weights,
+        to_metric([lo[0] - margin, lo[1] - margin, lo[2] - margin]),
+        to_metric([hi[0] + margin, hi[1] + margin, hi[2] + margin]),
+        params.cell_size,
+    );
+    let owner = label_voxels(params.shape, params.voxel_size, |x| {
+        dome.contains(x)
+            .then(|| grid.nearest(to_metric(warp.apply(x))))
+    });
+    assemble(
+        params.shape,
+        params.voxel_size,
+        &owner,
+        &positions,
+        &weights,
+    )
+}
+
+/// Upper bound on dart throws, whatever the dome shape.
+const MAX_THROWS: u64 = 20_000_000;
+
+/// Dart throwing inside the dome with a minimum distance of `spacing` measured after
+/// `to_metric`, until many consecutive throws fail.
+fn sample_seeds(
+    rng: &mut Rng,
+    dome: &Dome,
+    spacing: f64,
+    to_metric: &impl Fn([f64; 3]) -> [f64; 3],
+) -> Result<Vec<[f64; 3]>> {
+    let (lo, hi) = dome.bounds();
+    let mlo = to_metric(lo);
+    let mhi = to_metric(hi);
+    let dims: [usize; 3] =
+        std::array::from_fn(|a| (((mhi[a] - mlo[a]) / spacing).ceil() as usize).max(1));
+    let buckets = dims.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
+    let Some(buckets) = buckets.filter(|&b| b <= 1 << 24) else {
+        return Err(Error::invalid(format!(
+            "synthetic tissue: cell size {spacing} µm is too small for the dome (too many cells)"
+        )));
+    };
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); buckets];
+    let bucket = |m: [f64; 3]| -> [usize; 3] {
+        std::array::from_fn(|a| (((m[a] - mlo[a]) / spacing) as usize).min(dims[a] - 1))
+    };
+    let mut seeds: Vec<[f64; 3]> = Vec::new();
+    let mut metric: Vec<[f64; 3]> = Vec::new();
+    let max_failures = 3000;
+    let mut failures = 0;
+    let mut throws = 0u64;
+    while failures < max_failures && throws < MAX_THROWS {
+        throws += 1;
+        let x: [f64; 3] = std::array::from_fn(|a| rng.uniform(lo[a], hi[a]));
+        if !dome.contains(x) {
+            continue;
+        }
+        let m = to_metric(x);
+        let b = bucket(m);
+        let mut free = true;
+        'search: for z in b[2].saturating_sub(1)..=(b[2] + 1).min(dims[2] - 1) {
+            for y in b[1].saturating_sub(1)..=(b[1] + 1).min(dims[1] - 1) {
+                for xb in b[0].saturating_sub(1)..=(b[0] + 1).min(dims[0] - 1) {
+                    for &i in &grid[xb + dims[0] * (y + dims[1] * z)] {
+                        let o = metric[i as usize];
+                        let d2: f64 = (0..3).map(|a| (o[a] - m[a]).powi(2)).sum();
+                        if d2 < spacing * spacing {
+                            free = false;
+                            break 'search;
+                        }
+                    }
+                }
+            }
+        }
+        if free {
+            grid[b[0] + dims[0] * (b[1] + dims[1] * b[2])].push(seeds.len() as u32);
+            seeds.push(x);
+            metric.push(m);
+            failures = 0;
+        } else {
+            failures += 1;
+        }
+    }
+    if seeds.is_empty() {
+        return Err(Error::new(
+            ErrorKind::NoCells,
+            "synthetic tissue: no seed fits in the dome",
+        ));
+    }
+    Ok(seeds)
+}
+
+/// For every voxel, the seed index owning it (`u32::MAX` for background), computed by
+/// `owner_at(position)`, in parallel over z slices.
+fn label_voxels(
+    shape: [usize; 3],
+    voxel_size: [f64; 3],
+    owner_at: impl Fn([f64; 3]) -> Option<u32> + Sync,
+) -> Vec<u32> {
+    let [nx, ny, nz] = shape;
+    let mut owner = vec![u32::MAX; nx * ny * nz];
+    owner
+        .par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(k, slice)| {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let x = [
+                        i as f64 * voxel_size[0],
+                        j as f64 * voxel_size[1],
+                        k as f64 * voxel_size[2],
+                    ];
+                    if let Some(s) = owner_at(x) {
+                        slice[i + nx * j] = s;
+                    }
+                }
+            }
+        });
+    owner
+}
+
+/// Relabels the seed owners consecutively from 2 (dropping seeds without voxels) and builds
+/// the volume (16-bit labels when they fit, else 32-bit).
+fn assemble(
+    shape: [usize; 3],
+    voxel_size: [f64; 3],
+    owner: &[u32],
+    positions: &[[f64; 3]],
+    weights: &[f64],
+) -> Result<SynthTissue> {
+    let mut used = vec![false; positions.len()];
+    owner
+        .iter()
+        .filter(|&&o| o != u32::MAX)
+        .for_each(|&o| used[o as usize] = true);
+    let mut label_of = vec![SYNTH_BACKGROUND; positions.len()];
+    let mut seeds = Vec::new();
+    for (i, _) in used.iter().enumerate().filter(|(_, u)| **u) {
+        let label = seeds.len() as u32 + 2;
+        label_of[i] = label;
+        seeds.push(Seed {
+            label,
+            position: positions[i],
+            weight: weights[i],
+        });
+    }
+    if seeds.is_empty() {
+        return Err(Error::new(
+            ErrorKind::NoCells,
+            "synthetic tissue has no cell voxel",
+        ));
+    }
+    let map = |o: u32| {
+        if o == u32::MAX {
+            SYNTH_BACKGROUND
+        } else {
+            label_of[o as usize]
+        }
+    };
+    let data = if seeds.len() + 2 <= u16::MAX as usize {
+        LabelData::U16(owner.par_iter().map(|&o| map(o) as u16).collect())
+    } else {
+        LabelData::U32(owner.par_iter().map(|&o| map(o)).collect())
+    };
+    let volume = LabelVolume::new(shape, voxel_size, SYNTH_BACKGROUND, data)?;
+    Ok(SynthTissue { volume, seeds })
+}
+
+/// Parameters of [`sphere_tissue`], after the reference's `sphere_tissue_image`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SphereParams {
+    /// Random seed.
+    pub seed: u64,
+    /// Image side in voxels (the image is `size`³).
+    pub size: usize,
+    /// Cells in the first shell; shell l holds `n_points`·(l+1)² cells.
+    pub n_points: usize,
+    /// Number of shells of cells around the centre ball.
+    pub n_layers: usize,
+    /// Isotropic voxel size (µm); the reference uses 60 / `size`.
+    pub voxel_size: f64,
+}
+
+impl Default for SphereParams {
+    /// The reference defaults: 100³ voxels of 0.6 µm, 12 cells in one shell.
+    fn default() -> Self {
+        SphereParams {
+            seed: 1,
+            size: 100,
+            n_points: 12,
+            n_layers: 1,
+            voxel_size: 0.6,
+        }
+    }
+}
+
+/// The reference's layered sphere: centre ball label 2 (radius size/(4(n+1)) voxels), shells
+/// of cells up to radius (n+1)·size/(2(n+2)), background 1 outside. The shell-l points lie on
+/// a sphere between those radii, spread by repulsion; each voxel takes its nearest point.
+/// Labels are 2 for the ball then consecutive in shell order.
+pub fn sphere_tissue(params: &SphereParams) -> Result<SynthTissue> {
+    let SphereParams {
+        seed,
+        size,
+        n_points,
+        n_layers,
+        voxel_size,
+    } = *params;
+    if size < 4 || n_points == 0 || n_layers == 0 || !(voxel_size.is_finite() && voxel_size > 0.0) {
+        return Err(Error::invalid(format!(
+            "invalid sphere tissue parameters {params:?}"
+        )));
+    }
+    let n = n_layers as f64;
+    let s = size as f64;
+    let center = [s / 2.0 * voxel_size; 3];
+    let inner = s / (4.0 * (n + 1.0)) * voxel_size;
+    let outer = (n + 1.0) * s / (2.0 * (n + 2.0)) * voxel_size;
+    let mut rng = Rng::new(seed);
+    let mut points = vec![center];
+    for l in 0..n_layers {
+        let radius = inner + (l as f64 + 0.5) * (outer - inner) / n;
+        for d in spread_on_sphere(&mut rng, n_points * (l + 1) * (l + 1)) {
+            points.push(std::array::from_fn(|a| center[a] + radius * d[a]));
+        }
+    }
+    // The centre point is not a site: the ball is defined by its radius.
+    let grid = PowerGrid::new(
+        &points[1..],
+        &vec![0.0; points.len() - 1],
+        [0.0; 3],
+        [s * voxel_size; 3],
+        (outer - inner) / n,
+    );
+    let owner = label_voxels([size; 3], [voxel_size; 3], |x| {
+        let r2: f64 = (0..3).map(|a| (x[a] - center[a]).powi(2)).sum();
+        if r2 > outer * outer {
+            None
+        } else if r2 <= inner * inner {
+            Some(0)
+        } else {
+            Some(grid.nearest(x) + 1)
+        }
+    });
+    let weights = vec![0.0; points.len()];
+    assemble([size; 3], [voxel_size; 3], &owner, &points, &weights)
+}
+
+/// `count` unit vectors spread by 200 iterations of Coulomb repulsion with re-projection.
+fn spread_on_sphere(rng: &mut Rng, count: usize) -> Vec<[f64; 3]> {
+    let mut p: Vec<[f64; 3]> = (0..count).map(|_| random_unit_vector(rng)).collect();
+    let spacing = (4.0 * std::f64::consts::PI / count as f64).sqrt();
+    let iterations = 200;
+    for it in 0..iterations {
+        let forces: Vec<[f64; 3]> = (0..count)
+            .map(|i| {
+                let mut f = [0.0; 3];
+                for j in (0..count).filter(|&j| j != i) {
+                    let d: [f64; 3] = std::array::from_fn(|a| p[i][a] - p[j][a]);
+                    let r2 = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max(1e-12);
+                    let inv = 1.0 / (r2 * r2.sqrt());
+                    (0..3).for_each(|a| f[a] += d[a] * inv);
+                }
+                // Tangential part only.
+                let radial = f[0] * p[i][0] + f[1] * p[i][1] + f[2] * p[i][2];
+                std::array::from_fn(|a| f[a] - radial * p[i][a])
+            })
+            .collect();
+        let max_f = forces
+            .iter()
+            .map(|f| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt())
+            .fold(0.0, f64::max);
+        if max_f < 1e-12 {
+            break;
+        }
+        let step = spacing * (0.1 - 0.09 * it as f64 / iterations as f64) / max_f;
+        for (q, f) in p.iter_mut().zip(&forces) {
+            let moved: [f64; 3] = std::array::from_fn(|a| q[a] + step * f[a]);
+            let norm = (moved[0] * moved[0] + moved[1] * moved[1] + moved[2] * moved[2]).sqrt();
+            *q = std::array::from_fn(|a| moved[a] / norm);
+        }
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::{BTreeMap, BTreeSet};
+
+    /// Per label: voxel count and the extents (max − min index + 1) along each axis.
+    fn label_boxes(v: &LabelVolume) -> BTreeMap<u32, (usize, [usize; 3], [usize; 3])> {
+        let [nx, ny, nz] = v.shape();
+        let mut boxes = BTreeMap::new();
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let e = boxes
+                        .entry(v.label(i, j, k))
+                        .or_insert((0, [i, j, k], [i, j, k]));
+                    e.0 += 1;
+                    for (a, c) in [i, j, k].into_iter().enumerate() {
+                        e.1[a] = e.1[a].min(c);
+                        e.2[a] = e.2[a].max(c);
+                    }
+                }
+            }
+        }
+        boxes
+    }
+
+    fn neighbours_of(v: &LabelVolume, label: u32) -> BTreeSet<u32> {
+        let [nx, ny, nz] = v.shape();
+        let mut out = BTreeSet::new();
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let here = v.label(i, j, k);
+                    for (di, dj, dk) in [(1, 0, 0), (0, 1, 0), (0, 0, 1)] {
+                        let (a, b, c) = (i + di, j + dj, k + dk);
+                        if a < nx && b < ny && c < nz {
+                            let there = v.label(a, b, c);
+                            if here == label && there != label {
+                                out.insert(there);
+                            } else if there == label && here != label {
+                                out.insert(here);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn default_dome_is_deterministic_and_has_about_sixty_cells() {
+        let p = SynthParams::default();
+        let a = dome_tissue(&p).unwrap();
+        let b = dome_tissue(&p).unwrap();
+        assert_eq!(a, b);
+        let c = dome_tissue(&SynthParams {
+            seed: 2,
+            ..p.clone()
+        })
+        .unwrap();
+        assert_ne!(a.volume, c.volume);
+        let n = a.volume.cell_count();
+        assert!((40..=90).contains(&n), "{n} cells");
+        assert_eq!(n, a.seeds.len());
+        let labels = a.volume.distinct_labels();
+        assert_eq!(labels, (1..=n as u32 + 1).collect::<Vec<_>>());
+        for (s, label) in a.seeds.iter().zip(2..) {
+            assert_eq!(s.label, label);
+        }
+    }
+
+    #[test]
+    fn background_is_exactly_outside_the_dome() {
+        let p = SynthParams {
+            warp_amplitude: 1.0,
+            ..SynthParams::default()
+        };
+        let t = dome_tissue(&p).unwrap();
+        let dome = Dome::of(&p);
+        let [nx, ny, nz] = p.shape;
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let inside = dome.contains(t.volume.position(i, j, k));
+                    assert_eq!(
+                        t.volume.label(i, j, k) != SYNTH_BACKGROUND,
+                        inside,
+                        "{i} {j} {k}"
+                    );
+                }
+            }
+        }
+        // base_z = 0.1: the bottom slice is background; base_z = 0: cells touch z = 0.
+        assert!((0..nx * ny).all(|i| t.volume.data().get(i) == SYNTH_BACKGROUND));
+        let touching = dome_tissue(&SynthParams {
+            base_z: 0.0,
+            ..SynthParams::default()
+        })
+        .unwrap();
+        assert!((0..nx * ny).any(|i| touching.volume.data().get(i) != SYNTH_BACKGROUND));
+    }
+
+    #[test]
+    fn unwarped_unweighted_cells_are_voronoi_cells_of_their_seeds() {
+        let p = SynthParams {
+            weight_spread: 0.0,
+            ..SynthParams::default()
+        };
+        let t = dome_tissue(&p).unwrap();
+        let [nx, ny, nz] = p.shape;
+        let mut checked = 0;
+        for k in (0..nz).step_by(3) {
+            for j in (0..ny).step_by(3) {
+                for i in (0..nx).step_by(3) {
+                    let l = t.volume.label(i, j, k);
+                    if l == SYNTH_BACKGROUND {
+                        continue;
+                    }
+                    let x = t.volume.position(i, j, k);
+                    let d2 =
+                        |s: &Seed| -> f64 { (0..3).map(|a| (x[a] - s.position[a]).powi(2)).sum() };
+                    let own = d2(&t.seeds[l as usize - 2]);
+                    assert!(t.seeds.iter().all(|s| d2(s) >= own - 1e-9));
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1000);
+    }
+
+    #[test]
+    fn anisotropy_flattens_cells_along_z() {
+        let mean_ratio = |p: &SynthParams| {
+            let t = dome_tissue(p).unwrap();
+            let boxes = label_boxes(&t.volume);
+            let ratios: Vec<f64> = boxes
+                .iter()
+                .filter(|(l, _)| **l != SYNTH_BACKGROUND)
+                .map(|(_, (_, lo, hi))| (hi[2] - lo[2] + 1) as f64 / (hi[0] - lo[0] + 1) as f64)
+                .collect();
+            ratios.iter().sum::<f64>() / ratios.len() as f64
+        };
+        let iso = mean_ratio(&SynthParams::default());
+        let flat = mean_ratio(&SynthParams {
+            anisotropy: [1.0, 1.0, 0.5],
+            ..SynthParams::default()
+        });
+        assert!(
+            flat < 0.75 * iso,
+            "z/x extent ratio {flat} vs isotropic {iso}"
+        );
+    }
+
+    #[test]
+    fn weight_spread_makes_cell_volumes_less_uniform() {
+        let cv = |p: &SynthParams| {
+            let t = dome_tissue(p).unwrap();
+            let sizes: Vec<f64> = label_boxes(&t.volume)
+                .iter()
+                .filter(|(l, _)| **l != SYNTH_BACKGROUND)
+                .map(|(_, b)| b.0 as f64)
+                .collect();
+            let mean = sizes.iter().sum::<f64>() / sizes.len() as f64;
+            let var = sizes.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / sizes.len() as f64;
+            var.sqrt() / mean
+        };
+        let even = cv(&SynthParams {
+            weight_spread: 0.0,
+            ..SynthParams::default()
+        });
+        let uneven = cv(&SynthParams {
+            weight_spread: 1.0,
+            ..SynthParams::default()
+        });
+        assert!(uneven > even * 1.2, "cv {uneven} vs {even}");
+    }
+
+    #[test]
+    fn invalid_parameters_are_rejected() {
+        for p in [
+            SynthParams {
+                cell_size: 0.0,
+                ..SynthParams::default()
+            },
+            SynthParams {
+                shape: [0, 4, 4],
+                ..SynthParams::default()
+            },
+            SynthParams {
+                anisotropy: [1.0, -1.0, 1.0],
+                ..SynthParams::default()
+            },
+            SynthParams {
+                base_z: 1.5,
+                ..SynthParams::default()
+            },
+            SynthParams {
+                cell_size: 1e-4,
+                ..SynthParams::default()
+            },
+        ] {
+            assert_eq!(
+                dome_tissue(&p).unwrap_err().kind,
+                ErrorKind::InvalidArgument,
+                "{p:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn sphere_has_a_centre_ball_touching_all_twelve_cells() {
+        let t = sphere_tissue(&SphereParams::default()).unwrap();
+        assert_eq!(t.volume.shape(), [100; 3]);
+        assert_eq!(t.volume.distinct_labels(), (1..=14).collect::<Vec<_>>());
+        assert_eq!(t.seeds.len(), 13);
+        let around = neighbours_of(&t.volume, 2);
+        assert_eq!(
+            around,
+            (3..=14).collect::<BTreeSet<_>>(),
+            "the ball touches every cell, not the background"
+        );
+        let again = sphere_tissue(&SphereParams::default()).unwrap();
+        assert_eq!(t, again);
+        let two = sphere_tissue(&SphereParams {
+            n_layers: 2,
+            ..SphereParams::default()
+        })
+        .unwrap();
+        assert_eq!(two.volume.cell_count(), 1 + 12 + 48);
+    }
+}
