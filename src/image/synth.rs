@@ -81,7 +81,7 @@ impl Default for SynthParams {
             seed: 1,
             shape: [64, 64, 48],
             voxel_size: [0.5; 3],
-            cell_size: 6.0,
+            cell_size: 5.3,
             weight_spread: 0.1,
             anisotropy: [1.0; 3],
             warp_amplitude: 0.0,
@@ -217,18 +217,25 @@ impl Warp {
         Warp { amplitude, waves }
     }
 
-    fn apply(&self, x: [f64; 3]) -> [f64; 3] {
+    /// The warped positions of the `n` voxel centres (i·dx, y, z), i = 0..n, computed with
+    /// the angle-addition recurrence along the row instead of one sine per voxel and wave.
+    fn row(&self, dx: f64, y: f64, z: f64, n: usize) -> Vec<[f64; 3]> {
+        let mut out: Vec<[f64; 3]> = (0..n).map(|i| [i as f64 * dx, y, z]).collect();
         if self.amplitude == 0.0 {
-            return x;
+            return out;
         }
         let scale = self.amplitude / 3.0f64.sqrt();
-        std::array::from_fn(|c| {
-            let s: f64 = self.waves[c]
-                .iter()
-                .map(|(k, phase)| (k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + phase).sin())
-                .sum();
-            x[c] + scale * s
-        })
+        for (c, waves) in self.waves.iter().enumerate() {
+            for (k, phase) in waves {
+                let (mut s, mut co) = (k[1] * y + k[2] * z + phase).sin_cos();
+                let (sd, cd) = (k[0] * dx).sin_cos();
+                for p in out.iter_mut() {
+                    p[c] += scale * s;
+                    (s, co) = (s * cd + co * sd, co * cd - s * sd);
+                }
+            }
+        }
+        out
     }
 }
 
@@ -268,11 +275,17 @@ pub fn dome_tissue(params: &SynthParams) -> Result<SynthTissue> {
         &weights,
         to_metric([lo[0] - margin, lo[1] - margin, lo[2] - margin]),
         to_metric([hi[0] + margin, hi[1] + margin, hi[2] + margin]),
-        params.cell_size,
+        0.5 * params.cell_size,
     );
-    let owner = label_voxels(params.shape, params.voxel_size, |x| {
-        dome.contains(x)
-            .then(|| grid.nearest(to_metric(warp.apply(x))))
+    let [vx, vy, vz] = params.voxel_size;
+    let owner = label_rows(params.shape, |j, k, row| {
+        let (y, z) = (j as f64 * vy, k as f64 * vz);
+        let warped = warp.row(vx, y, z, row.len());
+        for (i, (out, w)) in row.iter_mut().zip(&warped).enumerate() {
+            if dome.contains([i as f64 * vx, y, z]) {
+                *out = grid.nearest(to_metric(*w));
+            }
+        }
     });
     assemble(
         params.shape,
@@ -355,30 +368,17 @@ fn sample_seeds(
     Ok(seeds)
 }
 
-/// For every voxel, the seed index owning it (`u32::MAX` for background), computed by
-/// `owner_at(position)`, in parallel over z slices.
-fn label_voxels(
-    shape: [usize; 3],
-    voxel_size: [f64; 3],
-    owner_at: impl Fn([f64; 3]) -> Option<u32> + Sync,
-) -> Vec<u32> {
+/// For every voxel, the seed index owning it (`u32::MAX` for background): `fill_row(j, k,
+/// row)` fills the x-row (j, k), pre-set to `u32::MAX`; rows run in parallel over z slices.
+fn label_rows(shape: [usize; 3], fill_row: impl Fn(usize, usize, &mut [u32]) + Sync) -> Vec<u32> {
     let [nx, ny, nz] = shape;
     let mut owner = vec![u32::MAX; nx * ny * nz];
     owner
         .par_chunks_mut(nx * ny)
         .enumerate()
         .for_each(|(k, slice)| {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let x = [
-                        i as f64 * voxel_size[0],
-                        j as f64 * voxel_size[1],
-                        k as f64 * voxel_size[2],
-                    ];
-                    if let Some(s) = owner_at(x) {
-                        slice[i + nx * j] = s;
-                    }
-                }
+            for (j, row) in slice.chunks_mut(nx).enumerate() {
+                fill_row(j, k, row);
             }
         });
     owner
@@ -497,14 +497,15 @@ pub fn sphere_tissue(params: &SphereParams) -> Result<SynthTissue> {
         [s * voxel_size; 3],
         (outer - inner) / n,
     );
-    let owner = label_voxels([size; 3], [voxel_size; 3], |x| {
-        let r2: f64 = (0..3).map(|a| (x[a] - center[a]).powi(2)).sum();
-        if r2 > outer * outer {
-            None
-        } else if r2 <= inner * inner {
-            Some(0)
-        } else {
-            Some(grid.nearest(x) + 1)
+    let owner = label_rows([size; 3], |j, k, row| {
+        for (i, out) in row.iter_mut().enumerate() {
+            let x = [i, j, k].map(|c| c as f64 * voxel_size);
+            let r2: f64 = (0..3).map(|a| (x[a] - center[a]).powi(2)).sum();
+            if r2 <= inner * inner {
+                *out = 0;
+            } else if r2 <= outer * outer {
+                *out = grid.nearest(x) + 1;
+            }
         }
     });
     let weights = vec![0.0; points.len()];
@@ -724,6 +725,46 @@ mod tests {
             ..SynthParams::default()
         });
         assert!(uneven > even * 1.2, "cv {uneven} vs {even}");
+    }
+
+    #[test]
+    fn warp_rows_match_the_direct_sine_sums() {
+        let warp = Warp::new(&mut Rng::new(9), 1.3, 7.0);
+        let (dx, y, z) = (0.25, 3.1, 4.7);
+        let row = warp.row(dx, y, z, 400);
+        for (i, got) in row.iter().enumerate() {
+            let x = [i as f64 * dx, y, z];
+            for c in 0..3 {
+                let s: f64 = warp.waves[c]
+                    .iter()
+                    .map(|(k, ph)| (k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + ph).sin())
+                    .sum();
+                let want = x[c] + 1.3 / 3.0f64.sqrt() * s;
+                assert!(
+                    (got[c] - want).abs() < 1e-9,
+                    "{i} {c}: {} vs {want}",
+                    got[c]
+                );
+            }
+        }
+        let max_shift = row
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p[0] - i as f64 * dx).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            max_shift > 0.3 && max_shift <= 1.3 * 3.0f64.sqrt() + 1e-9,
+            "{max_shift}"
+        );
+    }
+
+    #[test]
+    fn hard_preset_is_large_anisotropic_and_touches_the_bottom() {
+        let t = dome_tissue(&SynthParams::hard(3)).unwrap();
+        let n = t.volume.cell_count();
+        assert!((280..=450).contains(&n), "{n} cells");
+        let [nx, ny, _] = t.volume.shape();
+        assert!((0..nx * ny).any(|i| t.volume.data().get(i) != SYNTH_BACKGROUND));
     }
 
     #[test]
