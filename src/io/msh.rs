@@ -1,0 +1,246 @@
+//! Gmsh MSH 4.1 (ASCII) for FEM codes (Gmsh, meshio, dolfinx `gmshio`).
+//!
+//! Entities and physical groups:
+//! - one surface entity per wall (tag `w + 1` for wall `w` of [`Topology::walls`]) with a
+//!   physical surface of the same tag named `wall_<a>_<b>` (two cells, a < b) or
+//!   `outer_<c>` (cell against the exterior); its triangles are all oriented from the
+//!   first label of the name into the second (into the exterior for an outer wall);
+//! - one curve entity per junction line (a maximal chain of junction edges with the same
+//!   label set, [`Topology::junction_lines`]) with a physical curve of the same tag named
+//!   `junction_<cells ascending>[_ext]` (`_ext` when the exterior is in the set; `_2`, `_3`
+//!   ... appended when several lines share a label set); its line elements follow the chain;
+//! - one volume entity per cell (tag = cell index + 1), bounded by its walls (signed tags:
+//!   negative when the wall's orientation points into the cell), without elements and
+//!   without a physical group, so that the file describes a surface mesh (dolfinx sees a
+//!   topological dimension of 2) while Gmsh keeps the cell → wall topology.
+//!
+//! No point entities; surfaces and curves list no bounding entities (allowed for discrete
+//! entities). Each node is written once, in the block of the first junction line through
+//! it, otherwise of the first wall containing it; node tag = vertex index + 1. Vertices used
+//! by no triangle are not written.
+
+use crate::Result;
+use crate::io::write_error;
+use crate::mesh::{TissueMesh, Topology};
+use std::fmt::Write as _;
+use std::io::Write;
+
+/// The physical-group names of a mesh: walls (by wall index) and junction lines.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PhysicalNames {
+    /// Name of each wall, in the order of [`Topology::walls`].
+    pub walls: Vec<String>,
+    /// Name of each junction line, in the order of [`Topology::junction_lines`].
+    pub junctions: Vec<String>,
+}
+
+/// The names [`write_msh`] gives to the physical groups of `mesh`.
+pub fn physical_names(topo: &Topology) -> PhysicalNames {
+    let ext = topo.exterior;
+    let walls = topo
+        .walls
+        .iter()
+        .map(|&[a, b]| {
+            if b == ext {
+                format!("outer_{a}")
+            } else {
+                format!("wall_{a}_{b}")
+            }
+        })
+        .collect();
+    let lines = topo.junction_lines();
+    let mut junctions: Vec<String> = Vec::with_capacity(lines.len());
+    let mut previous: Option<(&[u32], usize)> = None;
+    for i in 0..lines.len() {
+        let set = topo.edge_labels.row(lines.edges.row(i)[0] as usize);
+        let repeat = match previous {
+            Some((p, k)) if p == set => k + 1,
+            _ => 1,
+        };
+        previous = Some((set, repeat));
+        let mut name = String::from("junction");
+        for &l in set.iter().filter(|&&l| l != ext) {
+            let _ = write!(name, "_{l}");
+        }
+        if set.contains(&ext) {
+            name.push_str("_ext");
+        }
+        if repeat > 1 {
+            let _ = write!(name, "_{repeat}");
+        }
+        junctions.push(name);
+    }
+    PhysicalNames { walls, junctions }
+}
+
+/// Bounding box of some vertices as `min x y z max x y z`.
+fn bbox(mesh: &TissueMesh, vertices: impl Iterator<Item = u32>) -> String {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in vertices {
+        let p = mesh.vertices[v as usize];
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if lo[0] > hi[0] {
+        return "0 0 0 0 0 0".to_string();
+    }
+    format!(
+        "{:?} {:?} {:?} {:?} {:?} {:?}",
+        lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
+    )
+}
+
+/// Writes `mesh` as Gmsh MSH 4.1 ASCII.
+pub fn write_msh(mesh: &TissueMesh, out: &mut dyn Write) -> Result<()> {
+    let topo = Topology::new(mesh);
+    let lines = topo.junction_lines();
+    let names = physical_names(&topo);
+    let mut s = String::new();
+    s.push_str("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n");
+
+    s.push_str("$PhysicalNames\n");
+    let _ = writeln!(s, "{}", names.walls.len() + names.junctions.len());
+    for (i, name) in names.junctions.iter().enumerate() {
+        let _ = writeln!(s, "1 {} \"{name}\"", i + 1);
+    }
+    for (w, name) in names.walls.iter().enumerate() {
+        let _ = writeln!(s, "2 {} \"{name}\"", w + 1);
+    }
+    s.push_str("$EndPhysicalNames\n");
+
+    s.push_str("$Entities\n");
+    let _ = writeln!(
+        s,
+        "0 {} {} {}",
+        lines.len(),
+        topo.walls.len(),
+        topo.cell_labels.len()
+    );
+    for i in 0..lines.len() {
+        let b = bbox(mesh, lines.vertices.row(i).iter().copied());
+        let _ = writeln!(s, "{} {b} 1 {} 0", i + 1, i + 1);
+    }
+    for (w, triangles) in topo.wall_triangles.rows().enumerate() {
+        let vs = triangles.iter().flat_map(|&t| mesh.triangles[t as usize]);
+        let _ = writeln!(s, "{} {} 1 {} 0", w + 1, bbox(mesh, vs), w + 1);
+    }
+    for (i, triangles) in topo.cell_triangles.rows().enumerate() {
+        let label = topo.cell_labels[i];
+        let vs = triangles.iter().flat_map(|&t| mesh.triangles[t as usize]);
+        let mut walls: Vec<i64> = triangles
+            .iter()
+            .map(|&t| topo.triangle_walls[t as usize])
+            .map(|w| {
+                let outward = topo.walls[w as usize][0] == label;
+                if outward {
+                    i64::from(w) + 1
+                } else {
+                    -(i64::from(w) + 1)
+                }
+            })
+            .collect();
+        walls.sort_unstable_by_key(|w| (w.abs(), *w));
+        walls.dedup();
+        let _ = write!(s, "{} {} 0 {}", i + 1, bbox(mesh, vs), walls.len());
+        for w in walls {
+            let _ = write!(s, " {w}");
+        }
+        s.push('\n');
+    }
+    s.push_str("$EndEntities\n");
+    out.write_all(s.as_bytes()).map_err(write_error)?;
+    s.clear();
+
+    write_nodes(mesh, &topo, &lines, &mut s);
+    write_elements(mesh, &topo, &lines, &mut s);
+    out.write_all(s.as_bytes()).map_err(write_error)
+}
+
+/// Entity of each vertex: `(dim, tag)`, or `None` for an unused vertex.
+fn node_entities(
+    mesh: &TissueMesh,
+    topo: &Topology,
+    lines: &crate::mesh::JunctionLines,
+) -> Vec<Option<(u8, u32)>> {
+    let mut entity = vec![None; mesh.vertices.len()];
+    for i in 0..lines.len() {
+        for &v in lines.vertices.row(i) {
+            entity[v as usize].get_or_insert((1u8, i as u32 + 1));
+        }
+    }
+    for (w, triangles) in topo.wall_triangles.rows().enumerate() {
+        for &t in triangles {
+            for v in mesh.triangles[t as usize] {
+                entity[v as usize].get_or_insert((2u8, w as u32 + 1));
+            }
+        }
+    }
+    entity
+}
+
+fn write_nodes(
+    mesh: &TissueMesh,
+    topo: &Topology,
+    lines: &crate::mesh::JunctionLines,
+    s: &mut String,
+) {
+    let entity = node_entities(mesh, topo, lines);
+    let mut order: Vec<u32> = (0..mesh.vertices.len() as u32)
+        .filter(|&v| entity[v as usize].is_some())
+        .collect();
+    order.sort_by_key(|&v| (entity[v as usize], v));
+    let blocks: Vec<&[u32]> = order
+        .chunk_by(|&x, &y| entity[x as usize] == entity[y as usize])
+        .collect();
+    let (min, max) = (
+        order.iter().min().map_or(0, |v| v + 1),
+        order.iter().max().map_or(0, |v| v + 1),
+    );
+    s.push_str("$Nodes\n");
+    let _ = writeln!(s, "{} {} {min} {max}", blocks.len(), order.len());
+    for block in blocks {
+        let (dim, tag) = entity[block[0] as usize].unwrap_or((2, 0));
+        let _ = writeln!(s, "{dim} {tag} 0 {}", block.len());
+        for v in block {
+            let _ = writeln!(s, "{}", v + 1);
+        }
+        for &v in block {
+            let p = mesh.vertices[v as usize];
+            let _ = writeln!(s, "{:?} {:?} {:?}", p[0], p[1], p[2]);
+        }
+    }
+    s.push_str("$EndNodes\n");
+}
+
+fn write_elements(
+    mesh: &TissueMesh,
+    topo: &Topology,
+    lines: &crate::mesh::JunctionLines,
+    s: &mut String,
+) {
+    let total = lines.edges.values.len() + mesh.triangles.len();
+    s.push_str("$Elements\n");
+    let _ = writeln!(s, "{} {total} 1 {total}", lines.len() + topo.walls.len());
+    let mut tag = 1usize;
+    for i in 0..lines.len() {
+        let vs = lines.vertices.row(i);
+        let _ = writeln!(s, "1 {} 1 {}", i + 1, vs.len() - 1);
+        for pair in vs.windows(2) {
+            let _ = writeln!(s, "{tag} {} {}", pair[0] + 1, pair[1] + 1);
+            tag += 1;
+        }
+    }
+    for (w, triangles) in topo.wall_triangles.rows().enumerate() {
+        let first = topo.walls[w][0];
+        let _ = writeln!(s, "2 {} 2 {}", w + 1, triangles.len());
+        for &t in triangles {
+            let [a, b, c] = mesh.triangle_outward_from(t as usize, first);
+            let _ = writeln!(s, "{tag} {} {} {}", a + 1, b + 1, c + 1);
+            tag += 1;
+        }
+    }
+    s.push_str("$EndElements\n");
+}
