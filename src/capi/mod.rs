@@ -1,1 +1,24 @@
-//! The C API: opaque handles, status codes, exported functions. Thin: no algorithm lives here.
+//! The C API: opaque handles, status codes, exported functions. Thin: no algorithm lives
+//! here. The only module allowed `unsafe`; every raw-pointer cast is in [`ffi`].
+//!
+//! Conventions (also in the header):
+//! - every fallible function returns a `dracostem_status` (0 = OK) and writes its results
+//!   through trailing out-params, only on success;
+//! - each handle type has one constructor family and one `_free`, which accepts NULL;
+//!   freed, foreign or wrong-type handles are detected and give
+//!   `DRACOSTEM_STATUS_INVALID_HANDLE`;
+//! - the message of a failed call (with file, label, dimension...) is stored in the handles
+//!   it was given (subject and options) and read with the `*_last_error` functions;
+//! - a Rust panic never crosses the boundary: it becomes `DRACOSTEM_STATUS_PANIC`;
+//! - arrays handed to C are borrowed views valid until the owning handle is freed or
+//!   modified (documented per function), or copied into caller buffers with a size query.
+
+#![allow(unsafe_code)]
+// C names (dracostem_image, dracostem_status...) are the exported type names.
+#![allow(non_camel_case_types)]
+
+mod ffi;
+pub mod image;
+pub mod options;
+pub mod status;
+pub mod version;
