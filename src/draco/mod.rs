@@ -1,6 +1,13 @@
 //! DRACO: carving of the Delaunay complex, adjacency-complex optimization (energy and
 //! simulated annealing), layer aggregation, dualization and interface triangulation.
 
+pub mod carve;
+pub mod closed;
+pub mod dual;
+pub mod mask;
+pub mod pipeline;
+pub mod triangulate;
+
 /// Vertex index standing for the exterior (a virtual cell) in adjacency tetrahedra.
 pub const EXTERIOR_VERTEX: u32 = u32::MAX;
 

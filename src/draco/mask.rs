@@ -1,0 +1,97 @@
+//! [`TissueMask`]: point queries on the tissue (all non-background voxels) of a label
+//! volume, plain or eroded by a ball, used by the carving criteria and by the push of the
+//! exterior dual vertices onto the tissue surface.
+
+use crate::geometry::vec::Vec3;
+use crate::image::LabelVolume;
+
+/// Point queries on the tissue of a label volume. A point is looked up in the voxel whose
+/// centre is nearest (voxel (i, j, k) is centred at (i·vx, j·vy, k·vz)); points outside the
+/// image are not tissue.
+#[derive(Debug, Clone)]
+pub struct TissueMask<'a> {
+    volume: &'a LabelVolume,
+    ball: Vec<[isize; 3]>,
+}
+
+impl<'a> TissueMask<'a> {
+    /// A mask of `volume`'s tissue whose eroded queries use a ball of `erosion_radius` µm.
+    pub fn new(volume: &'a LabelVolume, erosion_radius: f64) -> Self {
+        let vs = volume.voxel_size();
+        let half = vs.map(|v| (erosion_radius.max(0.0) / v).ceil() as isize);
+        let mut ball = Vec::new();
+        for k in -half[2]..=half[2] {
+            for j in -half[1]..=half[1] {
+                for i in -half[0]..=half[0] {
+                    let d2 = (i as f64 * vs[0]).powi(2)
+                        + (j as f64 * vs[1]).powi(2)
+                        + (k as f64 * vs[2]).powi(2);
+                    if d2 <= erosion_radius * erosion_radius {
+                        ball.push([i, j, k]);
+                    }
+                }
+            }
+        }
+        TissueMask { volume, ball }
+    }
+
+    /// The voxel nearest to `p`, as signed indices (may be outside the image).
+    fn voxel_of(&self, p: Vec3) -> [isize; 3] {
+        let vs = self.volume.voxel_size();
+        [0, 1, 2].map(|a| (p[a] / vs[a]).round() as isize)
+    }
+
+    fn is_tissue_voxel(&self, v: [isize; 3]) -> bool {
+        let shape = self.volume.shape();
+        if (0..3).any(|a| v[a] < 0 || v[a] >= shape[a] as isize) {
+            return false;
+        }
+        self.volume
+            .label(v[0] as usize, v[1] as usize, v[2] as usize)
+            != self.volume.background()
+    }
+
+    /// Whether `p` falls in a tissue voxel.
+    pub fn is_tissue(&self, p: Vec3) -> bool {
+        p.iter().all(|x| x.is_finite()) && self.is_tissue_voxel(self.voxel_of(p))
+    }
+
+    /// Whether `p` falls in the tissue eroded by the ball: every voxel of the ball around
+    /// p's voxel is tissue.
+    pub fn is_deep_tissue(&self, p: Vec3) -> bool {
+        if !p.iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        let c = self.voxel_of(p);
+        self.ball
+            .iter()
+            .all(|o| self.is_tissue_voxel([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
+    }
+
+    /// Whether the segment ab stays in the tissue, sampled every half of the smallest voxel
+    /// size (both ends included).
+    pub fn segment_in_tissue(&self, a: Vec3, b: Vec3) -> bool {
+        let step = 0.5
+            * self
+                .volume
+                .voxel_size()
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min);
+        let length = crate::geometry::vec::distance(a, b);
+        let n = ((length / step).ceil() as usize).max(1);
+        (0..=n).all(|s| {
+            let t = s as f64 / n as f64;
+            self.is_tissue([0, 1, 2].map(|k| a[k] + t * (b[k] - a[k])))
+        })
+    }
+
+    /// The smallest voxel size (µm).
+    pub fn min_voxel_size(&self) -> f64 {
+        self.volume
+            .voxel_size()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+    }
+}

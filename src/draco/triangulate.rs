@@ -1,0 +1,175 @@
+//! Triangulation of the dual interfaces into a [`TissueMesh`]: 'star' (a centre vertex at
+//! the mean of the polygon vertices, one triangle per polygon edge, as the reference) or
+//! 'delaunay' (a constrained Delaunay triangulation with spade of the polygon projected on
+//! its best-fit plane; interfaces whose projection is not a simple polygon fall back to the
+//! star).
+//!
+//! Orientation: an interface's vertex cycle turns counter-clockwise about the normal from
+//! its first cell into its second, so the triangles keep that order and
+//! `triangle_cells = face_cells` (see [`TissueMesh`]).
+
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use super::dual::{DualComplex, check_distinct_positions};
+use crate::geometry::vec::{
+    Vec3, add, centroid, cross, dot, norm, normalize, scale, sub, triangle_area,
+};
+use crate::mesh::TissueMesh;
+use crate::{Error, ErrorKind, Result};
+
+/// How interfaces are triangulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InterfaceTriangulation {
+    /// A centre vertex and one triangle per polygon edge (reference 'star').
+    #[default]
+    Star,
+    /// Constrained Delaunay of the polygon in its best-fit plane, no added vertex.
+    Delaunay,
+}
+
+/// Smallest triangle area (µm²) accepted in the output; below, the triangle counts as
+/// degenerate.
+pub const MIN_TRIANGLE_AREA: f64 = 1e-12;
+
+/// Triangulates every interface of `dual`. Fails when a triangle would be degenerate or two
+/// vertices coincide (never returns such a mesh).
+pub fn triangulate(dual: &DualComplex, method: InterfaceTriangulation) -> Result<TissueMesh> {
+    let mut mesh = TissueMesh {
+        vertices: dual.positions.clone(),
+        triangles: Vec::new(),
+        triangle_cells: Vec::new(),
+        exterior: dual.exterior,
+    };
+    for f in 0..dual.complex.count(2) as u32 {
+        let cycle = dual.face_cycle(f);
+        let cells = dual.face_cells[f as usize];
+        let planar = match method {
+            InterfaceTriangulation::Star => None,
+            InterfaceTriangulation::Delaunay => polygon_cdt(&mesh.vertices, &cycle),
+        };
+        match planar {
+            Some(triangles) => {
+                for t in triangles {
+                    mesh.triangles.push(t);
+                    mesh.triangle_cells.push(cells);
+                }
+            }
+            None => add_star(&mut mesh, &cycle, cells),
+        }
+    }
+    check_triangles(&mesh)?;
+    check_distinct_positions(&mesh.vertices)?;
+    Ok(mesh)
+}
+
+fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2]) {
+    let centre = centroid(cycle.iter().map(|&v| mesh.vertices[v as usize]));
+    let c = mesh.vertices.len() as u32;
+    mesh.vertices.push(centre);
+    for k in 0..cycle.len() {
+        mesh.triangles
+            .push([c, cycle[k], cycle[(k + 1) % cycle.len()]]);
+        mesh.triangle_cells.push(cells);
+    }
+}
+
+fn check_triangles(mesh: &TissueMesh) -> Result<()> {
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
+        if triangle_area(a, b, c) < MIN_TRIANGLE_AREA {
+            return Err(Error::new(
+                ErrorKind::Algorithm,
+                format!(
+                    "triangle {i} {t:?} of cells {:?} is degenerate",
+                    mesh.triangle_cells[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Newell's normal of a closed polygon (robust for non-planar and non-convex polygons).
+fn newell_normal(points: &[Vec3]) -> Vec3 {
+    let mut n = [0.0; 3];
+    for k in 0..points.len() {
+        let (p, q) = (points[k], points[(k + 1) % points.len()]);
+        n = add(n, cross(p, q));
+    }
+    normalize(n)
+}
+
+/// An orthonormal basis (u, v) of the plane orthogonal to unit `n` with u × v = n, built
+/// from the axis least aligned with n (never degenerate).
+fn plane_basis(n: Vec3) -> (Vec3, Vec3) {
+    let axis = (0..3)
+        .min_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
+        .unwrap_or(0);
+    let mut e = [0.0; 3];
+    e[axis] = 1.0;
+    let u = normalize(sub(e, scale(n, dot(e, n))));
+    (u, cross(n, u))
+}
+
+/// Constrained Delaunay triangles of the polygon `cycle`, oriented like the cycle, or
+/// `None` when its projection is not a simple counter-clockwise polygon.
+fn polygon_cdt(vertices: &[Vec3], cycle: &[u32]) -> Option<Vec<[u32; 3]>> {
+    let points: Vec<Vec3> = cycle.iter().map(|&v| vertices[v as usize]).collect();
+    let n = newell_normal(&points);
+    if norm(n) == 0.0 {
+        return None;
+    }
+    let (u, v) = plane_basis(n);
+    let origin = centroid(points.iter().copied());
+    let flat: Vec<Point2<f64>> = points
+        .iter()
+        .map(|&p| {
+            let d = sub(p, origin);
+            Point2::new(dot(d, u), dot(d, v))
+        })
+        .collect();
+    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
+    let mut handles = Vec::with_capacity(flat.len());
+    for &p in &flat {
+        handles.push(cdt.insert(p).ok()?);
+    }
+    if cdt.num_vertices() != flat.len() {
+        return None;
+    }
+    for k in 0..handles.len() {
+        let (a, b) = (handles[k], handles[(k + 1) % handles.len()]);
+        if !cdt.can_add_constraint(a, b) {
+            return None;
+        }
+        cdt.add_constraint(a, b);
+    }
+    let index_of = |h: spade::handles::FixedVertexHandle| handles.iter().position(|&x| x == h);
+    let mut triangles = Vec::new();
+    for face in cdt.inner_faces() {
+        let vs = face.vertices().map(|h| h.fix());
+        let ids: Vec<usize> = vs.iter().filter_map(|&h| index_of(h)).collect();
+        if ids.len() != 3 {
+            return None;
+        }
+        let c = face.center();
+        if !inside_polygon(&flat, c) {
+            continue;
+        }
+        // spade faces are counter-clockwise in (u, v), i.e. about n: the cycle's orientation.
+        triangles.push([cycle[ids[0]], cycle[ids[1]], cycle[ids[2]]]);
+    }
+    (triangles.len() == cycle.len() - 2).then_some(triangles)
+}
+
+/// Even-odd point-in-polygon test in 2D.
+fn inside_polygon(polygon: &[Point2<f64>], p: Point2<f64>) -> bool {
+    let mut inside = false;
+    for k in 0..polygon.len() {
+        let (a, b) = (polygon[k], polygon[(k + 1) % polygon.len()]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
+            inside = !inside;
+        }
+    }
+    inside
+}
