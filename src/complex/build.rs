@@ -81,7 +81,7 @@ pub fn from_tetrahedra(tetrahedra: &[[u32; 4]], vertex_count: usize) -> Result<S
     let find_edge = |e: [u32; 2]| edges.binary_search(&e).expect("edge of a triangle") as u32;
     let find_triangle =
         |t: [u32; 3]| triangles.binary_search(&t).expect("face of a tetrahedron") as u32;
-    let edge_rows = Csr::from_rows(edges.iter().map(|e| *e));
+    let edge_rows = Csr::from_rows(edges.iter().copied());
     let triangle_rows = Csr::from_rows(triangles.iter().map(|&t| triangle_edges(t).map(find_edge)));
     let tet_rows = Csr::from_rows(tets.iter().map(|&t| tetra_faces(t).map(find_triangle)));
     let complex = IncidenceComplex::new(vertex_count, [edge_rows, triangle_rows, tet_rows])?;
@@ -128,7 +128,7 @@ pub fn cell_complex(
         }
         face_rows.push_row(&row);
     }
-    let edge_rows = Csr::from_rows(edges.iter().map(|e| *e));
+    let edge_rows = Csr::from_rows(edges.iter().copied());
     let cell_rows = Csr::from_rows(cells.iter());
     IncidenceComplex::new(vertex_count, [edge_rows, face_rows, cell_rows])
 }

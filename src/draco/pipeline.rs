@@ -211,6 +211,7 @@ pub fn reconstruct_with(
     progress.report("triangulate", 0.85)?;
     let start = Instant::now();
     let mesh = triangulate(&dual, options.triangulation)?;
+    crate::mesh::invariants::check(&mesh)?;
     timings.triangulate = start.elapsed();
     progress.report("done", 1.0)?;
     Ok(DracoOutput {

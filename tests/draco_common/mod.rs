@@ -268,6 +268,8 @@ pub fn cell_2_adjacency(mesh: &TissueMesh, corners: &[Corner]) -> f64 {
 /// cell's triangles a closed consistently oriented surface (every directed edge matched by
 /// its reverse exactly once), no degenerate triangle, no two vertices at one position.
 pub fn assert_mesh_valid(mesh: &TissueMesh) {
+    dracostem::mesh::invariants::check(mesh).unwrap();
+    assert!(dracostem::mesh::invariants::non_manifold_cells(mesh).is_empty());
     assert_eq!(mesh.triangles.len(), mesh.triangle_cells.len());
     let mut per_cell: HashMap<u32, HashMap<(u32, u32), i32>> = HashMap::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
