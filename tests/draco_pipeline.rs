@@ -177,3 +177,39 @@ fn draco_method_reports_unavailable_until_the_optimizer_lands() {
     .unwrap_err();
     assert_eq!(err.kind, ErrorKind::Algorithm);
 }
+
+/// A tissue hard enough for Voronoi (anisotropic, weighted cells), as real meristems are.
+fn hard_tissue() -> draco_common::Tissue {
+    synthetic_tissue(&TissueParams {
+        cells: 380,
+        radius: 21.0,
+        voxel: 0.5,
+        anisotropy: 1.6,
+        weight_spread: 1.0,
+        seed: 11,
+    })
+}
+
+#[test]
+fn voronoi_star_on_a_hard_tissue_is_valid_and_below_080() {
+    let tissue = hard_tissue();
+    assert!(tissue.cells.len() >= 300, "{} cells", tissue.cells.len());
+    let input = DracoInput {
+        volume: &tissue.volume,
+        cells: &tissue.cells,
+        corners: &tissue.corners,
+    };
+    let out =
+        reconstruct_with(input, &voronoi_options(), &bowyer_watson, &Progress::none()).unwrap();
+    assert_mesh_valid(&out.mesh);
+    assert!(
+        out.complex.labels.len() >= 290,
+        "{} cells kept",
+        out.complex.labels.len()
+    );
+    let jaccard = cell_2_adjacency(&out.mesh, &tissue.corners);
+    assert!(
+        (0.5..0.80).contains(&jaccard),
+        "Voronoi-Star cell 2-adjacency {jaccard}"
+    );
+}

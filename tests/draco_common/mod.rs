@@ -244,22 +244,12 @@ pub fn pairs_of(tuples: impl IntoIterator<Item = [u32; 4]>) -> HashSet<[u32; 2]>
     pairs
 }
 
-/// Jaccard index of the label pairs of the image corners and the mesh corners (vertices in
-/// 4 cells, or 3 cells + the exterior).
+/// Jaccard index of the label pairs of the image corners and of the mesh corners
+/// (`mesh::Topology::corners`: vertices in 4 cells, or 3 cells + the exterior), background
+/// included (the paper's cell 2-adjacency).
 pub fn cell_2_adjacency(mesh: &TissueMesh, corners: &[Corner]) -> f64 {
     let image = pairs_of(corners.iter().map(|c| c.labels));
-    let mut cells_of: Vec<Vec<u32>> = vec![Vec::new(); mesh.vertices.len()];
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for &v in tri {
-            cells_of[v as usize].extend(mesh.triangle_cells[t]);
-        }
-    }
-    let tuples = cells_of.into_iter().filter_map(|mut c| {
-        c.sort_unstable();
-        c.dedup();
-        (c.len() == 4).then(|| [c[0], c[1], c[2], c[3]])
-    });
-    let mesh_pairs = pairs_of(tuples);
+    let mesh_pairs = pairs_of(mesh.topology().corners().into_iter().map(|c| c.labels));
     let inter = image.intersection(&mesh_pairs).count();
     inter as f64 / (image.len() + mesh_pairs.len() - inter) as f64
 }
