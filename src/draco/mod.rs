@@ -17,3 +17,5 @@ pub struct AdjacencyComplex {
     /// Tetrahedra as sorted vertex indices.
     pub tetrahedra: Vec<[u32; 4]>,
 }
+
+pub mod optimize;
