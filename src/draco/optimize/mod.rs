@@ -165,7 +165,7 @@ pub fn optimize_with_corners(
     let corner_set = corner_keys(complex, corners, background, mesh.ext);
     report.corners = corner_set.len();
     report.matched_corners.0 = matched(&mesh, &corner_set);
-    let triangulations: Vec<Vec<Vec<[usize; 3]>>> = (0..=options.exhaustive_ring_size)
+    let triangulations: Vec<moves::RingTriangulations> = (0..=options.exhaustive_ring_size)
         .map(moves::polygon_triangulations)
         .collect();
     let mut rng = Rng::new(options.seed);
@@ -277,7 +277,7 @@ struct Pass<'a> {
     mesh: &'a mut TetMesh,
     corners: &'a FxSet<u128>,
     options: &'a OptimizeOptions,
-    triangulations: &'a [Vec<Vec<[usize; 3]>>],
+    triangulations: &'a [moves::RingTriangulations],
     temperature: f64,
     rng: &'a mut Rng,
 }

@@ -39,6 +39,9 @@ pub(crate) struct Move {
     pub delta_energy: f64,
 }
 
+/// Every triangulation of a polygon of one size, as ring index triples.
+pub(crate) type RingTriangulations = Vec<Vec<[usize; 3]>>;
+
 /// What the evaluation needs besides the complex.
 pub(crate) struct EnergyContext<'a> {
     /// Image corners as packed sorted vertex 4-tuples (the exterior as `mesh.ext`).
@@ -48,7 +51,7 @@ pub(crate) struct EnergyContext<'a> {
     /// Outward vertex normals of the epidermal cells.
     pub normals: &'a [Vec3],
     /// Triangulations of a polygon with `n` vertices, for `n` up to the exhaustive size.
-    pub triangulations: &'a [Vec<Vec<[usize; 3]>>],
+    pub triangulations: &'a [RingTriangulations],
 }
 
 /// Shape figures of a tetrahedron: |volume|, longest edge, eccentricity
@@ -214,7 +217,7 @@ fn ring_cycle(ring_edges: &[[u32; 2]]) -> Option<Vec<u32>> {
 }
 
 /// Every triangulation of a convex polygon with vertices `0..n`, as index triples.
-pub(crate) fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
+pub(crate) fn polygon_triangulations(n: usize) -> RingTriangulations {
     fn between(i: usize, j: usize) -> Vec<Vec<[usize; 3]>> {
         if j < i + 2 {
             return vec![Vec::new()];
@@ -238,7 +241,7 @@ pub(crate) fn polygon_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
 
 /// The `n` fan triangulations of a polygon with vertices `0..n` (used for rings too
 /// large to enumerate every triangulation).
-fn fan_triangulations(n: usize) -> Vec<Vec<[usize; 3]>> {
+fn fan_triangulations(n: usize) -> RingTriangulations {
     (0..n)
         .map(|i| {
             (1..n - 1)

@@ -13,7 +13,7 @@ fn test_options() -> OptimizeOptions {
     }
 }
 
-fn context_parts(mesh: &TetMesh) -> (Vec<Vec3>, Vec<Vec<Vec<[usize; 3]>>>) {
+fn context_parts(mesh: &TetMesh) -> (Vec<Vec3>, Vec<moves::RingTriangulations>) {
     let normals = mesh.vertex_normals();
     let triangulations = (0..=7).map(moves::polygon_triangulations).collect();
     (normals, triangulations)
