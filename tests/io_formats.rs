@@ -71,14 +71,17 @@ fn test_meshes_are_valid() {
 // ------------------------------------------------------------------------------- PLY
 
 /// Independent PLY header parse: (format, [(element, count, [property lines])]).
-fn ply_header(bytes: &[u8]) -> (String, Vec<(String, usize, Vec<String>)>, usize) {
+/// An element of a PLY header: name, count, property declarations.
+type PlyElement = (String, usize, Vec<String>);
+
+fn ply_header(bytes: &[u8]) -> (String, Vec<PlyElement>, usize) {
     let end = bytes
         .windows(11)
         .position(|w| w == b"end_header\n")
         .expect("end_header");
     let text = std::str::from_utf8(&bytes[..end]).unwrap();
     let mut format = String::new();
-    let mut elements: Vec<(String, usize, Vec<String>)> = Vec::new();
+    let mut elements: Vec<PlyElement> = Vec::new();
     for line in text.lines() {
         let w: Vec<&str> = line.split_whitespace().collect();
         match w.first() {

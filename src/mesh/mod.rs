@@ -148,7 +148,9 @@ mod tests {
     use super::*;
     use crate::ErrorKind;
 
-    fn tetra_arrays() -> (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<[u32; 2]>) {
+    type Arrays = (Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<[u32; 2]>);
+
+    fn tetra_arrays() -> Arrays {
         (
             vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
