@@ -2,6 +2,8 @@
 //! labels (the outside of the grid is the exterior) becomes two triangles oriented by the
 //! TissueMesh convention. Independent of the library's own mesh code.
 
+#![allow(dead_code)] // each test file uses a different subset
+
 use dracostem::mesh::TissueMesh;
 use std::collections::HashMap;
 
