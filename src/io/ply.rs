@@ -11,15 +11,21 @@
 //! - Faces are the mesh triangles, oriented by the [`TissueMesh`] convention: the normal
 //!   points from `label_a` into `label_b` (`label_b` may be the exterior, given by the
 //!   header comment `exterior_label`). A volume's `face_index` list is unsigned: face `f`
-//!   is outward for volume `v` exactly when `label_a[f]` is `v`'s label. (Signed indices, as
-//!   in the "oriented" variant, cannot flip face 0, and the labels already say it.)
+//!   is outward for volume `v` exactly when `label_a[f]` is `v`'s label. The lists are
+//!   0-based and unsigned, as `cellcomplex`'s `read_ply_property_topomesh` expects them (the
+//!   "oriented" Sainsbury variant uses signed 1-based indices instead; the labels already
+//!   carry the orientation, so we keep the reader-compatible form).
+//! - Coordinates and user values are `double` for exact round trips (note: the Python
+//!   `cellcomplex` reader knows `float` but not `double`, and ASCII only).
 //! - Edges are the unique mesh edges (sorted vertex pairs), as `cellcomplex` lists them.
 //! - Binary little-endian by default, ASCII on request; labels are written as `int` when
 //!   they all fit, `uint` otherwise.
 //!
 //! The reader takes ASCII, binary little- and big-endian, any scalar type, faces named
 //! `vertex_index` or `vertex_indices`, and the original `cellcomplex` files (edges with
-//! `face_index` and `length`, unoriented faces without labels): there the face labels come
+//! `face_index` and `length`, unoriented faces without labels, 0-based volume face lists as
+//! `save_ply_property_topomesh` writes them or signed 1-based ones as the "oriented"
+//! `save_ply_cellcomplex_topomesh` writes them): there the face labels come
 //! from the volumes (a face in one volume is an outer wall), the exterior is 1 unless a
 //! volume uses it (then 0, then the largest label + 1), polygons are split into fans, and
 //! the orientation is repaired with [`TissueMesh::orient_cells`].
@@ -611,11 +617,22 @@ fn face_cells_from_volumes(
     let fi = property_index(vol, &["face_index"])
         .filter(|&p| vol.properties[p].list.is_some())
         .ok_or_else(|| bad("volume has no face_index list"))?;
+    // 0-based in `save_ply_property_topomesh` files; signed 1-based (sign = orientation)
+    // in the "oriented" `save_ply_cellcomplex_topomesh` (Sainsbury 2015) files. Every face
+    // belongs to a volume, so 0-based lists contain 0 and 1-based lists do not.
+    let all = &vcols.values[fi];
+    let one_based = !all.contains(&0.0);
     let mut pairs = vec![[exterior, exterior]; faces];
     let mut seen = vec![0u8; faces];
     for (v, &label) in volume_labels.iter().enumerate() {
         for &f in vcols.list(fi, v) {
             let f = index(f.abs(), "face index")? as usize;
+            if one_based && f == 0 {
+                return Err(bad(format!(
+                    "volume {label} lists face 0 in a 1-based list"
+                )));
+            }
+            let f = if one_based { f - 1 } else { f };
             if f >= faces {
                 return Err(bad(format!("volume {label} lists face {f} of {faces}")));
             }
@@ -691,5 +708,24 @@ mod tests {
         assert_eq!(mesh.triangles.len(), 4);
         assert!(mesh.triangle_cells.iter().all(|&p| p == [7, 1]));
         crate::mesh::invariants::check(&mesh).unwrap();
+    }
+
+    /// The "oriented" Sainsbury variant: signed 1-based volume face lists (here two
+    /// tetrahedra 3 and 4 sharing face 2, faces in arbitrary order, no edge face lists).
+    #[test]
+    fn reads_signed_one_based_volume_face_lists() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
+            property float z\nelement face 7\nproperty list int int vertex_index\n\
+            element edge 0\nproperty int source\nproperty int target\n\
+            element volume 2\nproperty list int int face_index\nproperty int label\nend_header\n\
+            0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 1 1\n\
+            3 0 1 2\n3 0 1 3\n3 1 2 3\n3 0 2 3\n3 1 2 4\n3 2 3 4\n3 1 3 4\n\
+            4 -1 2 3 -4 3\n4 -3 5 6 -7 4\n";
+        let (mesh, _) = parse_ply(text.as_bytes()).unwrap();
+        assert_eq!(mesh.exterior, 1);
+        assert_eq!(mesh.triangle_cells[2], [3, 4]);
+        crate::mesh::invariants::check(&mesh).unwrap();
+        let topo = mesh.topology();
+        assert_eq!(topo.walls, vec![[3, 1], [3, 4], [4, 1]]);
     }
 }
