@@ -1,4 +1,5 @@
 //! Exact geometric predicates, the 3D Delaunay tetrahedrization, the 3D convex hull and
 //! small vector helpers.
 
+pub mod hull;
 pub mod vec;
