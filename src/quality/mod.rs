@@ -14,6 +14,11 @@ mod shape;
 mod topology;
 pub mod voxelize;
 
+#[cfg(test)]
+mod testmesh;
+#[cfg(test)]
+mod tests;
+
 use std::time::Instant;
 
 use crate::analysis::{CellStats, Corner};
