@@ -39,7 +39,7 @@ pub(crate) fn image_accuracy(
     cells: &[CellStats],
     voxels: &VoxelizedMesh,
 ) -> (f64, CellValues, AccuracyCounts) {
-    let n = topology.cells.len();
+    let n = topology.cells().len();
     let tp_per_run: Vec<u64> = voxels
         .runs
         .par_iter()
@@ -63,7 +63,7 @@ pub(crate) fn image_accuracy(
         mesh_voxels[c] += (r.end - r.start) as u64;
     }
     let image_voxels: Vec<u64> = topology
-        .cells
+        .cells()
         .iter()
         .map(|&l| find_cell(cells, l).map_or(0, |s| s.voxel_count))
         .collect();
@@ -87,7 +87,7 @@ pub(crate) fn image_accuracy(
     (
         global,
         CellValues {
-            labels: topology.cells.clone(),
+            labels: topology.cells().to_vec(),
             values,
         },
         counts,
@@ -195,7 +195,7 @@ pub(crate) fn cell_volume_error(
     cells: &[CellStats],
 ) -> (f64, CellValues) {
     let errors: Vec<f64> = topology
-        .cells
+        .cells()
         .iter()
         .zip(volumes)
         .map(|(&l, &v)| match find_cell(cells, l) {
@@ -207,7 +207,7 @@ pub(crate) fn cell_volume_error(
     (
         clamp01(1.0 - mean),
         CellValues {
-            labels: topology.cells.clone(),
+            labels: topology.cells().to_vec(),
             values: errors.iter().map(|e| clamp01(1.0 - e)).collect(),
         },
     )

@@ -60,12 +60,12 @@ pub fn triangle_eccentricity(mesh: &TissueMesh) -> f64 {
 pub(crate) fn vertex_valence(topology: &MeshTopology) -> f64 {
     let mut sum = 0.0;
     let mut count = 0usize;
-    for v in 0..topology.valence.len() {
-        let cells = topology.vertex_cells.row(v).len() + usize::from(topology.epidermal[v]);
+    for v in 0..topology.vertex_count() {
+        let cells = topology.cell_count(v) + usize::from(topology.epidermal(v));
         if cells != 2 {
             continue;
         }
-        sum += (6.0 - topology.valence[v] as f64).abs();
+        sum += (6.0 - topology.valence(v) as f64).abs();
         count += 1;
     }
     if count == 0 {
@@ -77,7 +77,7 @@ pub(crate) fn vertex_valence(topology: &MeshTopology) -> f64 {
 /// Mean number of triangles bounding one cell (an inner wall triangle counts for both its
 /// cells, an epidermis triangle for its one cell).
 pub(crate) fn triangles_per_cell(topology: &MeshTopology) -> f64 {
-    topology.cell_triangles.items.len() as f64 / topology.cells.len() as f64
+    topology.total_cell_triangles() as f64 / topology.cells().len() as f64
 }
 
 /// Mesh complexity: min(1, target / mean triangles per cell), target 152 (a good

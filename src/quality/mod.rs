@@ -276,7 +276,7 @@ pub fn compute_with_reference(
     quality.set(Estimator::ImageAccuracy, accuracy);
     quality.per_cell.push((Estimator::ImageAccuracy, per_cell));
     quality.overlap_voxels = voxels.overlap_voxels;
-    let corners = topology.corners(mesh.exterior)?;
+    let corners = topology.corners();
     let (distance, _) = compare::vertex_distance(
         mesh,
         &corners,
@@ -308,7 +308,7 @@ fn intrinsic_part(
         mean: 0.0,
         min: 0.0,
         triangles: mesh.triangles.len(),
-        cells: topology.cells.len(),
+        cells: topology.cells().len(),
         seconds: 0.0,
         overlap_voxels: 0,
     };

@@ -19,15 +19,15 @@ use super::topology::MeshTopology;
 /// over-counts any cell that is not star-shaped from that centroid; the signed sum is exact
 /// for every closed surface.
 pub(crate) fn cell_volumes(mesh: &TissueMesh, topology: &MeshTopology) -> Vec<f64> {
-    (0..topology.cells.len())
+    (0..topology.cells().len())
         .into_par_iter()
         .map(|c| cell_volume(mesh, topology, c))
         .collect()
 }
 
 fn cell_volume(mesh: &TissueMesh, topology: &MeshTopology, c: usize) -> f64 {
-    let label = topology.cells[c];
-    let tris = topology.cell_triangles.row(c);
+    let label = topology.cells()[c];
+    let tris = topology.cell_triangles(c);
     let o = centroid(
         tris.iter()
             .map(|&t| pos(mesh, mesh.triangles[t as usize][0])),
@@ -53,8 +53,7 @@ fn cell_volume(mesh: &TissueMesh, topology: &MeshTopology, c: usize) -> f64 {
 /// The vertices of cell `c` (sorted, unique).
 fn cell_vertices(mesh: &TissueMesh, topology: &MeshTopology, c: usize) -> Vec<u32> {
     let mut v: Vec<u32> = topology
-        .cell_triangles
-        .row(c)
+        .cell_triangles(c)
         .iter()
         .flat_map(|&t| mesh.triangles[t as usize])
         .collect();
@@ -72,7 +71,7 @@ pub(crate) fn cell_convexity(
     topology: &MeshTopology,
     volumes: &[f64],
 ) -> (f64, CellValues) {
-    let hulls: Vec<f64> = (0..topology.cells.len())
+    let hulls: Vec<f64> = (0..topology.cells().len())
         .into_par_iter()
         .map(|c| {
             let points: Vec<Vec3> = cell_vertices(mesh, topology, c)
@@ -97,7 +96,7 @@ pub(crate) fn cell_convexity(
     (
         global,
         CellValues {
-            labels: topology.cells.clone(),
+            labels: topology.cells().to_vec(),
             values: per_cell,
         },
     )
@@ -109,9 +108,9 @@ pub(crate) fn cell_convexity(
 pub(crate) fn cell_cliques(topology: &MeshTopology) -> f64 {
     let mut valid = 0usize;
     let mut cliques = 0usize;
-    for v in 0..topology.epidermal.len() {
-        let cells = topology.vertex_cells.row(v).len();
-        let needed = if topology.epidermal[v] { 3 } else { 4 };
+    for v in 0..topology.vertex_count() {
+        let cells = topology.cell_count(v);
+        let needed = if topology.epidermal(v) { 3 } else { 4 };
         if cells >= needed {
             valid += 1;
             if cells > needed {
@@ -151,11 +150,11 @@ pub(crate) fn epidermis_cell_angle(
     mesh: &TissueMesh,
     topology: &MeshTopology,
 ) -> (f64, CellValues) {
-    let per_vertex: Vec<Vec<(u32, f64)>> = (0..topology.epidermal.len())
+    let per_vertex: Vec<Vec<(u32, f64)>> = (0..topology.vertex_count())
         .into_par_iter()
         .map(|v| vertex_cell_angles(mesh, topology, v))
         .collect();
-    let mut sums = vec![(0.0, 0usize); topology.cells.len()];
+    let mut sums = vec![(0.0, 0usize); topology.cells().len()];
     let (mut total, mut count) = (0.0, 0usize);
     for (label, alpha) in per_vertex.into_iter().flatten() {
         let p = angle_penalty(alpha);
@@ -173,7 +172,7 @@ pub(crate) fn epidermis_cell_angle(
     let mut values = CellValues::default();
     for (c, &(s, n)) in sums.iter().enumerate() {
         if n > 0 {
-            values.labels.push(topology.cells[c]);
+            values.labels.push(topology.cells()[c]);
             values.values.push(clamp01(1.0 - s / n as f64));
         }
     }
@@ -183,12 +182,11 @@ pub(crate) fn epidermis_cell_angle(
 /// The (cell, angle in degrees) pairs kept at vertex `v`, empty unless `v` is a valid
 /// surface corner whose angles sum to 360° within the tolerance.
 fn vertex_cell_angles(mesh: &TissueMesh, topology: &MeshTopology, v: usize) -> Vec<(u32, f64)> {
-    if !topology.epidermal[v] || topology.vertex_cells.row(v).len() < 3 {
+    if !topology.epidermal(v) || topology.cell_count(v) < 3 {
         return Vec::new();
     }
     let epidermis: Vec<usize> = topology
-        .vertex_triangles
-        .row(v)
+        .vertex_triangles(v)
         .iter()
         .map(|&t| t as usize)
         .filter(|&t| mesh.triangle_cells[t][1] == mesh.exterior)

@@ -165,8 +165,10 @@ pub(crate) fn image_cells(image: &LabelVolume) -> Vec<CellStats> {
     cells
 }
 
-/// The corners of the block grid from the lattice: every lattice point with at least four
-/// labels around it gives every 4-subset of them, at the lattice position + `offset`.
+/// The corners of the block grid from the lattice, by the reference rules (§5): with n
+/// cells around a lattice point (the exterior excluded), n = 4 gives the 4 cells and, on
+/// the surface, the exterior with every 3-subset; n = 3 on the surface gives the exterior
+/// with the 3 cells; n = 5 every 4-subset; others nothing. Positions: lattice + `offset`.
 pub(crate) fn lattice_corners(b: &Blocks, offset: [f64; 3]) -> Vec<Corner> {
     let mut out = Vec::new();
     for k in 0..=b.dims[2] {
@@ -183,24 +185,47 @@ pub(crate) fn lattice_corners(b: &Blocks, offset: [f64; 3]) -> Vec<Corner> {
                 }
                 labels.sort_unstable();
                 labels.dedup();
-                let pos = [
+                let surface = labels.contains(&b.exterior);
+                let cells: Vec<u32> = labels.into_iter().filter(|&l| l != b.exterior).collect();
+                let position = [
                     b.edges[0][i] + offset[0],
                     b.edges[1][j] + offset[1],
                     b.edges[2][k] + offset[2],
                 ];
-                let n = labels.len();
-                for a in 0..n {
-                    for bb in a + 1..n {
-                        for c in bb + 1..n {
-                            for d in c + 1..n {
-                                out.push(Corner {
-                                    labels: [labels[a], labels[bb], labels[c], labels[d]],
-                                    position: pos,
-                                    cubes: 1,
-                                });
+                let mut push = |mut t: [u32; 4]| {
+                    t.sort_unstable();
+                    out.push(Corner {
+                        labels: t,
+                        position,
+                        cubes: 1,
+                    });
+                };
+                let without = |skip: usize| -> Vec<u32> {
+                    cells
+                        .iter()
+                        .enumerate()
+                        .filter(|(n, _)| *n != skip)
+                        .map(|(_, &c)| c)
+                        .collect()
+                };
+                match (cells.len(), surface) {
+                    (4, _) => {
+                        push([cells[0], cells[1], cells[2], cells[3]]);
+                        if surface {
+                            for skip in 0..4 {
+                                let t = without(skip);
+                                push([b.exterior, t[0], t[1], t[2]]);
                             }
                         }
                     }
+                    (3, true) => push([b.exterior, cells[0], cells[1], cells[2]]),
+                    (5, _) => {
+                        for skip in 0..5 {
+                            let t = without(skip);
+                            push([t[0], t[1], t[2], t[3]]);
+                        }
+                    }
+                    _ => {}
                 }
             }
         }

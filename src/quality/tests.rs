@@ -1,7 +1,5 @@
 //! Known-answer tests of the estimators on exact block tissues.
 
-use std::collections::BTreeSet;
-
 use super::testmesh::{Blocks, block_image, block_mesh, image_cells, lattice_corners};
 use super::voxelize::voxelize;
 use super::*;
@@ -88,7 +86,8 @@ fn cube_grid_image_estimators_match_the_analytic_values() {
             .all(|&v| v == 1.0)
     );
     assert!(close(q.get(Estimator::CellVolumeError).unwrap(), 1.0));
-    // Each image corner sits 0.6 µm from its lattice point (others are ≥ 1.4 µm away).
+    // Each image corner sits 0.6 µm from its lattice point (others are ≥ 1.4 µm away;
+    // the 8-cube inner points are no corner in either).
     assert!(close(
         q.get(Estimator::VertexDistance).unwrap(),
         3f64.sqrt() / 4.0 / 0.6
@@ -105,24 +104,32 @@ fn adjacency_jaccards_count_missing_pairs_and_tuples() {
     let (blocks, mesh, image) = cube_grid();
     let cells = image_cells(&image);
     let all = lattice_corners(&blocks, [0.0; 3]);
-    // The image keeps only the inner corners (no exterior).
-    let inner: Vec<Corner> = all.iter().filter(|c| c.labels[0] != 1).cloned().collect();
+    // Mesh corners: the 24 surface lattice points (4 cubes + exterior), 5 tuples each
+    // (the 8-cube inner points are no corner by the reference rules).
+    assert_eq!(all.len(), 120);
+    // The image misses the corner at lattice point (1, 1, 0) (z = 0 face).
+    let missing = [3.75, 3.75, 1.75];
+    let kept: Vec<Corner> = all
+        .iter()
+        .filter(|c| c.position != missing)
+        .cloned()
+        .collect();
+    assert_eq!(kept.len(), 115);
     let reference = ImageReference {
         cells: &cells,
-        corners: &inner,
+        corners: &kept,
     };
     let q = compute_with_reference(&mesh, &image, reference, &QualityOptions::default()).unwrap();
-    // Mesh pairs: the 158 pairs of 26-neighbour cubes plus the 26 (exterior, surface cube)
-    // pairs; the inner corners give the 158 cell pairs only.
+    // Mesh pairs: 48 face-adjacent surface cube pairs, 48 in-face diagonals (one pair
+    // per diagonal, each at one lattice point), 26 exterior pairs = 122. The missing
+    // point alone holds 2 diagonals.
     assert!(close(
         q.get(Estimator::Cell2Adjacency).unwrap(),
-        158.0 / 184.0
+        120.0 / 122.0
     ));
-    let all_tuples: BTreeSet<[u32; 4]> = all.iter().map(|c| c.labels).collect();
-    let inner_tuples: BTreeSet<[u32; 4]> = inner.iter().map(|c| c.labels).collect();
     assert!(close(
         q.get(Estimator::Cell4Adjacency).unwrap(),
-        inner_tuples.len() as f64 / all_tuples.len() as f64
+        115.0 / 120.0
     ));
     // Exact corners: vertex distance 0 → 1.
     assert_eq!(q.get(Estimator::VertexDistance), Some(1.0));

@@ -108,7 +108,7 @@ pub(crate) fn voxelize_with(
         )));
     }
     let grid = Grid { shape, voxel_size };
-    let per_cell: Vec<Vec<VoxelRun>> = (0..topology.cells.len())
+    let per_cell: Vec<Vec<VoxelRun>> = (0..topology.cells().len())
         .into_par_iter()
         .map(|c| cell_runs(mesh, topology, c, &grid))
         .collect();
@@ -147,9 +147,9 @@ struct Crossing {
 }
 
 fn cell_runs(mesh: &TissueMesh, topology: &MeshTopology, c: usize, grid: &Grid) -> Vec<VoxelRun> {
-    let label = topology.cells[c];
+    let label = topology.cells()[c];
     let mut crossings = Vec::new();
-    for &t in topology.cell_triangles.row(c) {
+    for &t in topology.cell_triangles(c) {
         let tri = mesh.triangles[t as usize];
         let p = tri.map(|v| mesh.vertices[v as usize]);
         let outward = if mesh.triangle_cells[t as usize][0] == label {
