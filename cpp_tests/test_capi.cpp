@@ -75,7 +75,7 @@ int main() {
     try {
         image_from(labels, nx, ny, 0, options.get());
     } catch (const std::runtime_error &e) {
-        threw = std::strstr(e.what(), "at least 1") != nullptr;
+        threw = std::strstr(e.what(), "contain a zero") != nullptr;
     }
     CHECK(threw);
 

@@ -200,6 +200,23 @@ extern "C" {
 #endif // __cplusplus
 
 /**
+ * Loads a label image from `path` (NUL-terminated UTF-8), recognised by its content:
+ * INR, INR.GZ or TIFF. `options` (may be NULL: defaults) gives the background label,
+ * the memory limit (checked from the header, before allocating) and an optional
+ * voxel-size override; it also receives the error message (missing file:
+ * `DRACOSTEM_STATUS_FILE_NOT_FOUND`, wrong magic or header: `DRACOSTEM_STATUS_BAD_FORMAT`,
+ * short data: `DRACOSTEM_STATUS_TRUNCATED`, float/signed samples:
+ * `DRACOSTEM_STATUS_UNSUPPORTED_SAMPLE_TYPE`, too big: `DRACOSTEM_STATUS_TOO_LARGE`).
+ * `*out` is written only on success; free it with `dracostem_image_free`.
+ *
+ * # Safety
+ * `path` must be a NUL-terminated string; `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_image_load(const char *path,
+                                      const struct dracostem_options *options,
+                                      struct dracostem_image **out);
+
+/**
  * Creates an image by copying the caller's labels `data` (nx·ny·nz samples of
  * `sample_type`, a `dracostem_sample_type` value: 1 = uint8_t, 2 = uint16_t,
  * 4 = uint32_t; x fastest, index = i + nx·(j + ny·k)) with voxel size (vx, vy, vz) µm.

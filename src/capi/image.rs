@@ -1,10 +1,10 @@
 //! `dracostem_image`: a label volume loaded from a file or copied from a caller's buffer.
 
 use super::ffi::{self, CallResult, Failure, HandleType};
-use super::options::{self, OptionValues, dracostem_options};
+use super::options::{self, dracostem_options};
 use super::status::dracostem_status;
-use crate::image::{LabelData, LabelVolume, LoadOptions, voxel_count};
-use std::collections::BTreeSet;
+use crate::image::file::checked_voxel_count;
+use crate::image::{BufferRef, LabelVolume, LoadOptions};
 use std::ffi::{c_char, c_void};
 use std::sync::Arc;
 
@@ -79,73 +79,12 @@ pub struct dracostem_image_summary {
     pub cell_count: u64,
 }
 
-fn count_cells(volume: &LabelVolume) -> u64 {
-    fn distinct<T: Copy + Ord + Into<u32>>(samples: &[T], background: u32) -> u64 {
-        let mut seen = BTreeSet::new();
-        let mut previous = None;
-        for &s in samples {
-            if previous != Some(s) {
-                seen.insert(s);
-                previous = Some(s);
-            }
-        }
-        seen.iter().filter(|s| (**s).into() != background).count() as u64
-    }
-    let bg = volume.background();
-    match volume.data() {
-        LabelData::U8(v) => distinct(v, bg),
-        LabelData::U16(v) => distinct(v, bg),
-        LabelData::U32(v) => distinct(v, bg),
-    }
-}
-
 /// Wraps a finished volume into a new image handle.
 pub(crate) fn image_handle(volume: LabelVolume) -> *mut dracostem_image {
-    let cell_count = count_cells(&volume);
+    let cell_count = volume.cell_count() as u64;
     ffi::new_handle::<dracostem_image>(ImageValue {
         volume: Arc::new(volume),
         cell_count,
-    })
-}
-
-fn check_buffer_size(
-    shape: [usize; 3],
-    sample: dracostem_sample_type,
-    load: &LoadOptions,
-) -> CallResult<usize> {
-    let count = voxel_count(shape)?;
-    let bytes = (count as u64).checked_mul(sample.bytes());
-    match bytes {
-        Some(b) if b <= load.memory_limit && b <= isize::MAX as u64 => Ok(count),
-        _ => Err(Failure::new(
-            dracostem_status::TooLarge,
-            format!(
-                "image {}x{}x{} of {}-byte labels exceeds the memory limit of {} bytes",
-                shape[0],
-                shape[1],
-                shape[2],
-                sample.bytes(),
-                load.memory_limit
-            ),
-        )),
-    }
-}
-
-fn copy_labels(
-    data: *const c_void,
-    sample: dracostem_sample_type,
-    count: usize,
-) -> CallResult<LabelData> {
-    Ok(match sample {
-        dracostem_sample_type::U8 => {
-            LabelData::U8(ffi::c_slice(data.cast::<u8>(), count, "data")?.to_vec())
-        }
-        dracostem_sample_type::U16 => {
-            LabelData::U16(ffi::c_slice(data.cast::<u16>(), count, "data")?.to_vec())
-        }
-        dracostem_sample_type::U32 => {
-            LabelData::U32(ffi::c_slice(data.cast::<u32>(), count, "data")?.to_vec())
-        }
     })
 }
 
@@ -154,28 +93,51 @@ fn volume_from_buffer(
     sample_type: u32,
     shape: [usize; 3],
     voxel_size: [f64; 3],
-    values: &OptionValues,
+    load: &LoadOptions,
 ) -> CallResult<LabelVolume> {
     let sample = dracostem_sample_type::from_code(sample_type)?;
-    if shape.contains(&0) {
-        return Err(Failure::invalid(format!(
-            "dimensions {}x{}x{} must all be at least 1",
-            shape[0], shape[1], shape[2]
-        )));
-    }
-    let voxel_size = values.load.voxel_size_override.unwrap_or(voxel_size);
-    options::check_voxel_size(voxel_size)?;
-    let count = check_buffer_size(shape, sample, &values.load)?;
+    // Sizes are checked before the caller's buffer is touched.
+    let count = checked_voxel_count(shape, sample.bytes() as usize, load, "label buffer")?;
     if data.is_null() {
         return Err(Failure::new(
             dracostem_status::NullArgument,
             "argument `data` is NULL",
         ));
     }
-    let labels = copy_labels(data, sample, count)?;
-    let mut volume = LabelVolume::new(shape, voxel_size, values.load.background, labels)?;
-    volume.merge_zero_into_background();
-    Ok(volume)
+    let buffer = match sample {
+        dracostem_sample_type::U8 => BufferRef::U8(ffi::c_slice(data.cast(), count, "data")?),
+        dracostem_sample_type::U16 => BufferRef::U16(ffi::c_slice(data.cast(), count, "data")?),
+        dracostem_sample_type::U32 => BufferRef::U32(ffi::c_slice(data.cast(), count, "data")?),
+    };
+    Ok(LabelVolume::from_buffer(shape, voxel_size, buffer, load)?)
+}
+
+/// Loads a label image from `path` (NUL-terminated UTF-8), recognised by its content:
+/// INR, INR.GZ or TIFF. `options` (may be NULL: defaults) gives the background label,
+/// the memory limit (checked from the header, before allocating) and an optional
+/// voxel-size override; it also receives the error message (missing file:
+/// `DRACOSTEM_STATUS_FILE_NOT_FOUND`, wrong magic or header: `DRACOSTEM_STATUS_BAD_FORMAT`,
+/// short data: `DRACOSTEM_STATUS_TRUNCATED`, float/signed samples:
+/// `DRACOSTEM_STATUS_UNSUPPORTED_SAMPLE_TYPE`, too big: `DRACOSTEM_STATUS_TOO_LARGE`).
+/// `*out` is written only on success; free it with `dracostem_image_free`.
+///
+/// # Safety
+/// `path` must be a NUL-terminated string; `options` NULL or live; `out` writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_image_load(
+    path: *const c_char,
+    options: *const dracostem_options,
+    out: *mut *mut dracostem_image,
+) -> dracostem_status {
+    ffi::call("dracostem_image_load", |sinks| {
+        let values = sinks.optional(ffi::optional_handle(options, "options")?);
+        let values = options::values_or_default(values);
+        let path = ffi::c_str(path, "path")?;
+        let out = ffi::Out::new(out, "out")?;
+        let volume = crate::image::load(path, &values.load)?;
+        out.write(image_handle(volume));
+        Ok(())
+    })
 }
 
 /// Creates an image by copying the caller's labels `data` (nx·ny·nz samples of
@@ -207,7 +169,8 @@ pub unsafe extern "C" fn dracostem_image_from_buffer(
         let values = sinks.optional(ffi::optional_handle(options, "options")?);
         let values = options::values_or_default(values);
         let out = ffi::Out::new(out, "out")?;
-        let volume = volume_from_buffer(data, sample_type, [nx, ny, nz], [vx, vy, vz], &values)?;
+        let volume =
+            volume_from_buffer(data, sample_type, [nx, ny, nz], [vx, vy, vz], &values.load)?;
         out.write(image_handle(volume));
         Ok(())
     })
