@@ -20,7 +20,7 @@ function(dracostem_cxx_test name source)
 endfunction()
 
 # API tests.
-dracostem_c_test(capi_c test_capi.c)
+dracostem_c_test(capi_c test_capi.c "${CMAKE_CURRENT_BINARY_DIR}")
 dracostem_cxx_test(capi_cpp test_capi.cpp)
 
 # Header hygiene: the header alone as C11 and as C++17, and twice in one translation unit.

@@ -111,11 +111,44 @@ static void test_image_errors(void) {
     CHECK_STATUS(dracostem_options_free(options), DRACOSTEM_STATUS_OK);
 }
 
-int main(void) {
+static void test_mesh_from_arrays(const char *out_dir) {
+    const double vertices[12] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const uint32_t triangles[12] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    const uint32_t cells[8] = {2, 1, 2, 1, 2, 1, 2, 1};
+    dracostem_mesh *mesh = NULL;
+    CHECK_STATUS(dracostem_mesh_from_arrays(vertices, 4, triangles, cells, 4, 1, NULL, &mesh), DRACOSTEM_STATUS_OK);
+    dracostem_mesh_summary info;
+    CHECK_STATUS(dracostem_mesh_info(mesh, &info), DRACOSTEM_STATUS_OK);
+    CHECK(info.vertex_count == 4 && info.triangle_count == 4 && info.cell_count == 1 && info.edge_count == 6);
+    const double *xyz = NULL;
+    size_t n = 0;
+    CHECK_STATUS(dracostem_mesh_vertices(mesh, &xyz, &n), DRACOSTEM_STATUS_OK);
+    CHECK(n == 4 && xyz != NULL && xyz[5] == 0.0 && xyz[11] == 1.0);
+    const uint32_t *tris = NULL;
+    CHECK_STATUS(dracostem_mesh_cell_triangles(mesh, 2, &tris, &n), DRACOSTEM_STATUS_OK);
+    CHECK(n == 4);
+    CHECK_STATUS(dracostem_mesh_check(mesh), DRACOSTEM_STATUS_OK);
+    const uint32_t labels[1] = {2};
+    const double volume[1] = {1.0 / 6.0};
+    CHECK_STATUS(dracostem_mesh_set_cell_values(mesh, "volume", labels, volume, 1), DRACOSTEM_STATUS_OK);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/capi_c_tetra.vtu", out_dir);
+    CHECK_STATUS(dracostem_mesh_write(mesh, path, DRACOSTEM_MESH_FORMAT_FROM_EXTENSION), DRACOSTEM_STATUS_OK);
+    FILE *f = fopen(path, "rb");
+    CHECK(f != NULL);
+    if (f) fclose(f);
+    CHECK_STATUS(dracostem_mesh_write(mesh, "/nonexistent-dir/x.ply", DRACOSTEM_MESH_FORMAT_PLY), DRACOSTEM_STATUS_FILE_NOT_FOUND);
+    CHECK(strstr(dracostem_mesh_last_error(mesh), "nonexistent-dir") != NULL);
+    CHECK_STATUS(dracostem_mesh_free(mesh), DRACOSTEM_STATUS_OK);
+}
+
+int main(int argc, char **argv) {
+    const char *out_dir = argc > 1 ? argv[1] : ".";
     test_version_and_statuses();
     test_options();
     test_image_from_buffer();
     test_image_errors();
+    test_mesh_from_arrays(out_dir);
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

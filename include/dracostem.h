@@ -150,12 +150,61 @@ typedef uint32_t dracostem_sample_type;
 #endif // __cplusplus
 
 /**
+ * Mesh file formats for `dracostem_mesh_write`.
+ */
+enum dracostem_mesh_format
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Chosen from the path's extension (.ply, .vtu, .msh, .obj).
+   */
+  DRACOSTEM_MESH_FORMAT_FROM_EXTENSION = 0,
+  /**
+   * PLY in the cell-complex convention, binary little-endian.
+   */
+  DRACOSTEM_MESH_FORMAT_PLY = 1,
+  /**
+   * VTK XML unstructured grid.
+   */
+  DRACOSTEM_MESH_FORMAT_VTU = 2,
+  /**
+   * Gmsh MSH 4.1 (ASCII), physical groups per wall and junction line.
+   */
+  DRACOSTEM_MESH_FORMAT_MSH = 3,
+  /**
+   * Wavefront OBJ, one group per cell.
+   */
+  DRACOSTEM_MESH_FORMAT_OBJ = 4,
+  /**
+   * PLY as ASCII.
+   */
+  DRACOSTEM_MESH_FORMAT_PLY_ASCII = 5,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum dracostem_mesh_format dracostem_mesh_format;
+#else
+typedef uint32_t dracostem_mesh_format;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * A 3D cell-label image (dimensions, voxel size in µm, background label, labels in their
  * native width). Created by `dracostem_image_from_buffer` (or `dracostem_image_load`),
  * freed by `dracostem_image_free`. Immutable once created; a tissue made from it keeps
  * its own reference, so the image may be freed before the tissue.
  */
 typedef struct dracostem_image dracostem_image;
+
+/**
+ * A non-manifold triangle mesh of cell walls. For triangle t with cells [a, b], the
+ * right-hand normal of its vertices points out of cell a into b; a is a cell, b a cell
+ * or the exterior label. Created by `dracostem_mesh_from_arrays` (or
+ * `dracostem_tissue_mesh`), freed by `dracostem_mesh_free`.
+ */
+typedef struct dracostem_mesh dracostem_mesh;
 
 /**
  * Settings for loading, analysis and the pipeline steps. Create with
@@ -194,6 +243,52 @@ typedef struct dracostem_image_summary {
    */
   uint64_t cell_count;
 } dracostem_image_summary;
+
+/**
+ * Counts of a mesh and of its derived topology, filled by `dracostem_mesh_info`.
+ */
+typedef struct dracostem_mesh_summary {
+  /**
+   * Number of vertices.
+   */
+  uint64_t vertex_count;
+  /**
+   * Number of triangles.
+   */
+  uint64_t triangle_count;
+  /**
+   * Number of cells (labels other than the exterior).
+   */
+  uint64_t cell_count;
+  /**
+   * The exterior label.
+   */
+  uint32_t exterior;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+  /**
+   * Number of distinct edges.
+   */
+  uint64_t edge_count;
+  /**
+   * Number of walls (cell-cell and cell-exterior label pairs).
+   */
+  uint64_t wall_count;
+  /**
+   * Number of junction edges (3 or more labels around).
+   */
+  uint64_t junction_edge_count;
+  /**
+   * Number of junction lines (chains of junction edges with one label set).
+   */
+  uint64_t junction_line_count;
+  /**
+   * Number of corners (vertex, label 4-tuple).
+   */
+  uint64_t corner_count;
+} dracostem_mesh_summary;
 
 #ifdef __cplusplus
 extern "C" {
@@ -268,6 +363,159 @@ dracostem_status dracostem_image_free(struct dracostem_image *image);
  * `image` may be anything; only live handles are dereferenced.
  */
 const char *dracostem_image_last_error(const struct dracostem_image *image);
+
+/**
+ * Creates a mesh from caller arrays (copied): `vertices` holds 3·vertex_count doubles
+ * (x, y, z in µm), `triangles` 3·triangle_count vertex indices and `triangle_cells`
+ * 2·triangle_count labels (the cells on either side; `exterior` stands for the outside).
+ * Sizes, index ranges, repeated vertices, non-finite coordinates and equal labels on
+ * both sides are checked (`DRACOSTEM_STATUS_INVALID_ARGUMENT`); orientation is not (see
+ * `dracostem_mesh_orient` and `dracostem_mesh_check`). `options` may be NULL; it receives
+ * the error message. `*out` is written only on success.
+ *
+ * # Safety
+ * The arrays must hold the stated numbers of elements; `out` must be writable.
+ */
+dracostem_status dracostem_mesh_from_arrays(const double *vertices,
+                                            size_t vertex_count,
+                                            const uint32_t *triangles,
+                                            const uint32_t *triangle_cells,
+                                            size_t triangle_count,
+                                            uint32_t exterior,
+                                            const struct dracostem_options *options,
+                                            struct dracostem_mesh **out);
+
+/**
+ * Fills `*info` with the counts of the mesh and of its topology (edges, walls, junction
+ * edges and lines, corners).
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `info` writable.
+ */
+dracostem_status dracostem_mesh_info(const struct dracostem_mesh *mesh,
+                                     struct dracostem_mesh_summary *info);
+
+/**
+ * Borrowed view of the vertex positions: `*xyz` receives 3·`*count` doubles (x, y, z of
+ * each vertex, µm). Valid until the mesh is modified (`dracostem_mesh_orient`) or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `xyz` and `count` writable.
+ */
+dracostem_status dracostem_mesh_vertices(const struct dracostem_mesh *mesh,
+                                         const double **xyz,
+                                         size_t *count);
+
+/**
+ * Borrowed view of the triangles: `*ijk` receives 3·`*count` vertex indices. Valid until
+ * the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `ijk` and `count` writable.
+ */
+dracostem_status dracostem_mesh_triangles(const struct dracostem_mesh *mesh,
+                                          const uint32_t **ijk,
+                                          size_t *count);
+
+/**
+ * Borrowed view of the two cells of each triangle: `*pairs` receives 2·`*count` labels
+ * [a, b] (normal from a into b; b may be the exterior label). Valid until the mesh is
+ * modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `pairs` and `count` writable.
+ */
+dracostem_status dracostem_mesh_triangle_cells(const struct dracostem_mesh *mesh,
+                                               const uint32_t **pairs,
+                                               size_t *count);
+
+/**
+ * Borrowed view of the cell labels of the mesh (exterior excluded), ascending. Valid
+ * until the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `labels` and `count` writable.
+ */
+dracostem_status dracostem_mesh_cell_labels(const struct dracostem_mesh *mesh,
+                                            const uint32_t **labels,
+                                            size_t *count);
+
+/**
+ * Borrowed view of the triangles (indices, ascending) bounding cell `label`. A label that
+ * is not a cell of the mesh gives `DRACOSTEM_STATUS_INVALID_ARGUMENT`. Valid until the
+ * mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `triangles` and `count` writable.
+ */
+dracostem_status dracostem_mesh_cell_triangles(const struct dracostem_mesh *mesh,
+                                               uint32_t label,
+                                               const uint32_t **triangles,
+                                               size_t *count);
+
+/**
+ * Re-orients the triangles so that they follow the orientation convention (each cell a
+ * closed outward surface). Invalidates the borrowed views of the mesh.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle.
+ */
+dracostem_status dracostem_mesh_orient(struct dracostem_mesh *mesh);
+
+/**
+ * Checks every mesh invariant (closed, oriented and outward cells, no degenerate or
+ * duplicate triangle...); the first violation gives `DRACOSTEM_STATUS_ALGORITHM` with a
+ * message naming the triangle, vertex, cell or edge at fault.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle.
+ */
+dracostem_status dracostem_mesh_check(const struct dracostem_mesh *mesh);
+
+/**
+ * Attaches (or extends) the user per-cell values called `name` (ASCII letter or '_',
+ * then letters, digits, '_'): `values[i]` for cell `labels[i]`, `count` of them. They are
+ * written by the formats that carry cell data (PLY, VTU); cells without a value get NaN.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `name` a NUL-terminated string; `labels` and
+ * `values` hold `count` elements each.
+ */
+dracostem_status dracostem_mesh_set_cell_values(struct dracostem_mesh *mesh,
+                                                const char *name,
+                                                const uint32_t *labels,
+                                                const double *values,
+                                                size_t count);
+
+/**
+ * Writes the mesh (and its user cell values) to `path` in `format`, a
+ * `dracostem_mesh_format` value (0: from the extension). On failure no partial file is
+ * left behind.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `path` a NUL-terminated string.
+ */
+dracostem_status dracostem_mesh_write(const struct dracostem_mesh *mesh,
+                                      const char *path,
+                                      uint32_t format);
+
+/**
+ * Frees a mesh. NULL is a no-op; a freed or foreign pointer gives
+ * `DRACOSTEM_STATUS_INVALID_HANDLE`.
+ *
+ * # Safety
+ * `mesh` must be NULL or a pointer obtained from dracostem.
+ */
+dracostem_status dracostem_mesh_free(struct dracostem_mesh *mesh);
+
+/**
+ * The message of the last failed call on `mesh` ("" if none); owned by the handle,
+ * valid until the next failing call on it or until it is freed. Never NULL.
+ *
+ * # Safety
+ * `mesh` may be anything; only live handles are dereferenced.
+ */
+const char *dracostem_mesh_last_error(const struct dracostem_mesh *mesh);
 
 /**
  * Creates an options handle with the defaults (background 1, memory limit 8 GiB, voxel

@@ -19,6 +19,7 @@
 
 mod ffi;
 pub mod image;
+pub mod mesh;
 pub mod options;
 pub mod status;
 pub mod version;
