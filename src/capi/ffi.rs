@@ -324,6 +324,21 @@ impl<T> Out<T> {
     }
 }
 
+/// Writes a borrowed view: the start of `data` to `*ptr` and `items` (the number of
+/// elements, each `data.len() / items` values wide) to `*count`.
+pub(crate) fn view<T>(
+    data: &[T],
+    items: usize,
+    ptr: *mut *const T,
+    count: *mut usize,
+) -> CallResult<()> {
+    let ptr = Out::new(ptr, "data")?;
+    let count = Out::new(count, "count")?;
+    ptr.write(data.as_ptr());
+    count.write(items);
+    Ok(())
+}
+
 /// An optional out-param (NULL means "not wanted").
 #[allow(dead_code)] // used by the tissue queries
 pub(crate) fn write_optional<T>(ptr: *mut T, value: T) {

@@ -211,15 +211,6 @@ pub unsafe extern "C" fn dracostem_mesh_info(
     })
 }
 
-/// Writes a borrowed view: `items` elements (of `data.len() / items` values each).
-fn view<T>(data: &[T], items: usize, ptr: *mut *const T, count: *mut usize) -> CallResult<()> {
-    let ptr = ffi::Out::new(ptr, "data")?;
-    let count = ffi::Out::new(count, "count")?;
-    ptr.write(data.as_ptr());
-    count.write(items);
-    Ok(())
-}
-
 /// Borrowed view of the vertex positions: `*xyz` receives 3·`*count` doubles (x, y, z of
 /// each vertex, µm). Valid until the mesh is modified (`dracostem_mesh_orient`) or freed.
 ///
@@ -234,7 +225,7 @@ pub unsafe extern "C" fn dracostem_mesh_vertices(
     ffi::call("dracostem_mesh_vertices", |sinks| {
         let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         let vertices = &value.mesh.vertices;
-        view(vertices.as_flattened(), vertices.len(), xyz, count)
+        ffi::view(vertices.as_flattened(), vertices.len(), xyz, count)
     })
 }
 
@@ -252,7 +243,7 @@ pub unsafe extern "C" fn dracostem_mesh_triangles(
     ffi::call("dracostem_mesh_triangles", |sinks| {
         let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         let triangles = &value.mesh.triangles;
-        view(triangles.as_flattened(), triangles.len(), ijk, count)
+        ffi::view(triangles.as_flattened(), triangles.len(), ijk, count)
     })
 }
 
@@ -271,7 +262,7 @@ pub unsafe extern "C" fn dracostem_mesh_triangle_cells(
     ffi::call("dracostem_mesh_triangle_cells", |sinks| {
         let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         let pairs_of = &value.mesh.triangle_cells;
-        view(pairs_of.as_flattened(), pairs_of.len(), pairs, count)
+        ffi::view(pairs_of.as_flattened(), pairs_of.len(), pairs, count)
     })
 }
 
@@ -289,7 +280,7 @@ pub unsafe extern "C" fn dracostem_mesh_cell_labels(
     ffi::call("dracostem_mesh_cell_labels", |sinks| {
         let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         let cell_labels = &value.topology().cell_labels;
-        view(cell_labels, cell_labels.len(), labels, count)
+        ffi::view(cell_labels, cell_labels.len(), labels, count)
     })
 }
 
@@ -313,7 +304,7 @@ pub unsafe extern "C" fn dracostem_mesh_cell_triangles(
             .cell_index(label)
             .ok_or_else(|| Failure::invalid(format!("label {label} is not a cell of the mesh")))?;
         let row = topo.cell_triangles.row(index);
-        view(row, row.len(), triangles, count)
+        ffi::view(row, row.len(), triangles, count)
     })
 }
 
