@@ -191,6 +191,11 @@ typedef uint32_t dracostem_mesh_format;
 #endif // __cplusplus
 
 /**
+ * One quality estimator.
+ */
+typedef struct Estimator Estimator;
+
+/**
  * A 3D cell-label image (dimensions, voxel size in µm, background label, labels in their
  * native width). Created by `dracostem_image_from_buffer` (or `dracostem_image_load`),
  * freed by `dracostem_image_free`. Immutable once created; a tissue made from it keeps
