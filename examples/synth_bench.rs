@@ -35,6 +35,7 @@ fn main() {
             },
         ),
         ("hard", SynthParams::hard(seed)),
+        ("meristem (hard + L1)", SynthParams::meristem(seed)),
         (
             "hard without warp",
             SynthParams {

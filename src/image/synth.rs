@@ -71,6 +71,10 @@ pub struct SynthParams {
     /// Height of the flat cut at the bottom of the dome, as a fraction of the z extent;
     /// 0 makes the tissue touch the z = 0 face (cells cut open there, like a cropped stack).
     pub base_z: f64,
+    /// Thickness (µm) of an L1 layer of flattened cells under the dome's spherical surface
+    /// (0 = no layer). Its seeds lie on the sphere at half that depth, `cell_size` apart, and
+    /// own the voxels within `l1_thickness` of the surface; the inner seeds fill the rest.
+    pub l1_thickness: f64,
 }
 
 impl Default for SynthParams {
@@ -89,6 +93,7 @@ impl Default for SynthParams {
             dome_radius: 0.95,
             dome_top_margin: 0.05,
             base_z: 0.1,
+            l1_thickness: 0.0,
         }
     }
 }
@@ -110,6 +115,17 @@ impl SynthParams {
             dome_radius: 0.95,
             dome_top_margin: 0.04,
             base_z: 0.0,
+            l1_thickness: 0.0,
+        }
+    }
+
+    /// [`SynthParams::hard`] with an L1 layer of flattened cells 0.6 cell sizes thick under
+    /// the dome surface, like a shoot apical meristem's epidermis.
+    pub fn meristem(seed: u64) -> Self {
+        let hard = SynthParams::hard(seed);
+        SynthParams {
+            l1_thickness: 0.6 * hard.cell_size,
+            ..hard
         }
     }
 
@@ -141,6 +157,10 @@ impl SynthParams {
                 "dome_top_margin",
             ),
             ((0.0..1.0).contains(&self.base_z), "base_z"),
+            (
+                self.l1_thickness.is_finite() && self.l1_thickness >= 0.0,
+                "l1_thickness",
+            ),
         ];
         for (ok, name) in checks {
             if !ok {
@@ -258,33 +278,63 @@ pub fn dome_tissue(params: &SynthParams) -> Result<SynthTissue> {
             "synthetic dome is empty: {params:?}"
         )));
     }
+    let t = params.l1_thickness;
+    let inner = Dome {
+        radius: dome.radius - t,
+        ..dome
+    };
+    if inner.radius <= 0.0 || inner.center[2] + inner.radius <= inner.base {
+        return Err(Error::invalid(format!(
+            "synthetic dome: the L1 layer of {t} µm leaves no inner tissue: {params:?}"
+        )));
+    }
     let mut rng = Rng::new(params.seed);
     let scale = params.anisotropy;
     let to_metric = |x: [f64; 3]| [x[0] / scale[0], x[1] / scale[1], x[2] / scale[2]];
-    let positions = sample_seeds(&mut rng, &dome, params.cell_size, &to_metric)?;
+    let mut positions = sample_seeds(&mut rng, &inner, params.cell_size, &to_metric)?;
+    let n_inner = positions.len();
+    if t > 0.0 {
+        positions.extend(sample_shell_seeds(&mut rng, &dome, t, params.cell_size));
+    }
     let weights: Vec<f64> = positions
         .iter()
         .map(|_| rng.next_f64() * params.weight_spread * params.cell_size * params.cell_size)
         .collect();
     let warp = Warp::new(&mut rng, params.warp_amplitude, params.warp_wavelength);
-    let sites: Vec<[f64; 3]> = positions.iter().map(|&x| to_metric(x)).collect();
     let (lo, hi) = dome.bounds();
     let margin = 2.0 * params.warp_amplitude;
+    let lo = lo.map(|v| v - margin);
+    let hi = hi.map(|v| v + margin);
+    let sites: Vec<[f64; 3]> = positions[..n_inner].iter().map(|&x| to_metric(x)).collect();
     let grid = PowerGrid::new(
         &sites,
-        &weights,
-        to_metric([lo[0] - margin, lo[1] - margin, lo[2] - margin]),
-        to_metric([hi[0] + margin, hi[1] + margin, hi[2] + margin]),
+        &weights[..n_inner],
+        to_metric(lo),
+        to_metric(hi),
         0.5 * params.cell_size,
     );
+    let l1_grid = (positions.len() > n_inner).then(|| {
+        PowerGrid::new(
+            &positions[n_inner..],
+            &weights[n_inner..],
+            lo,
+            hi,
+            0.5 * params.cell_size,
+        )
+    });
     let [vx, vy, vz] = params.voxel_size;
     let owner = label_rows(params.shape, |j, k, row| {
         let (y, z) = (j as f64 * vy, k as f64 * vz);
         let warped = warp.row(vx, y, z, row.len());
         for (i, (out, w)) in row.iter_mut().zip(&warped).enumerate() {
-            if dome.contains([i as f64 * vx, y, z]) {
-                *out = grid.nearest(to_metric(*w));
+            let x = [i as f64 * vx, y, z];
+            if !dome.contains(x) {
+                continue;
             }
+            *out = match &l1_grid {
+                Some(l1) if !inner.contains(x) => n_inner as u32 + l1.nearest(*w),
+                _ => grid.nearest(to_metric(*w)),
+            };
         }
     });
     assemble(
@@ -294,6 +344,33 @@ pub fn dome_tissue(params: &SynthParams) -> Result<SynthTissue> {
         &positions,
         &weights,
     )
+}
+
+/// Dart throwing on the sphere at depth `thickness`/2 under the dome surface (above its
+/// base), `spacing` apart, until many consecutive throws fail.
+fn sample_shell_seeds(rng: &mut Rng, dome: &Dome, thickness: f64, spacing: f64) -> Vec<[f64; 3]> {
+    let radius = dome.radius - 0.5 * thickness;
+    let mut seeds: Vec<[f64; 3]> = Vec::new();
+    let mut failures = 0;
+    let mut throws = 0u64;
+    while failures < 3000 && throws < MAX_THROWS {
+        throws += 1;
+        let d = random_unit_vector(rng);
+        let x: [f64; 3] = std::array::from_fn(|a| dome.center[a] + radius * d[a]);
+        if x[2] < dome.base {
+            continue;
+        }
+        let free = seeds
+            .iter()
+            .all(|s| (0..3).map(|a| (s[a] - x[a]).powi(2)).sum::<f64>() >= spacing * spacing);
+        if free {
+            seeds.push(x);
+            failures = 0;
+        } else {
+            failures += 1;
+        }
+    }
+    seeds
 }
 
 /// Upper bound on dart throws, whatever the dome shape.
@@ -768,10 +845,71 @@ mod tests {
     }
 
     #[test]
+    fn l1_layer_cells_fill_the_surface_shell_and_are_thin() {
+        let p = SynthParams {
+            l1_thickness: 2.0,
+            ..SynthParams::default()
+        };
+        let t = dome_tissue(&p).unwrap();
+        let plain = dome_tissue(&SynthParams::default()).unwrap();
+        assert!(
+            t.seeds.len() > plain.seeds.len() + 10,
+            "{} vs {}",
+            t.seeds.len(),
+            plain.seeds.len()
+        );
+        let dome = Dome::of(&p);
+        let r_inner = dome.radius - 2.0;
+        let [nx, ny, nz] = p.shape;
+        let (mut shell, mut core) = (BTreeSet::new(), BTreeSet::new());
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let x = t.volume.position(i, j, k);
+                    let l = t.volume.label(i, j, k);
+                    if !dome.contains(x) {
+                        continue;
+                    }
+                    let r: f64 = (0..3)
+                        .map(|a| (x[a] - dome.center[a]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    if r > r_inner {
+                        shell.insert(l)
+                    } else {
+                        core.insert(l)
+                    };
+                }
+            }
+        }
+        assert!(
+            shell.is_disjoint(&core),
+            "L1 cells do not cross the L1/L2 boundary"
+        );
+        assert!(shell.len() > 10);
+        // Every L1 seed lies at mid-depth of the shell.
+        for s in t.seeds.iter().filter(|s| shell.contains(&s.label)) {
+            let r: f64 = (0..3)
+                .map(|a| (s.position[a] - dome.center[a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!((r - (dome.radius - 1.0)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
     fn invalid_parameters_are_rejected() {
         for p in [
             SynthParams {
                 cell_size: 0.0,
+                ..SynthParams::default()
+            },
+            SynthParams {
+                l1_thickness: 100.0,
+                ..SynthParams::default()
+            },
+            SynthParams {
+                l1_thickness: f64::NAN,
                 ..SynthParams::default()
             },
             SynthParams {
