@@ -43,18 +43,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut result = None;
     for run in 0..repeat.max(1) {
         let start = Instant::now();
+        let cpu0 = cpu_seconds();
         let a = analyze(&volume, &AnalysisOptions::default(), &Progress::none())?;
         let total = start.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - cpu0;
         let steps: Vec<String> = a
             .timings
             .iter()
             .map(|(n, t)| format!("{n} {t:.3}"))
             .collect();
-        println!("run {run}: total {total:.3} s ({})", steps.join(", "));
+        println!(
+            "run {run}: total {total:.3} s wall, {cpu:.2} s CPU ({})",
+            steps.join(", ")
+        );
         best = best.min(total);
         result = Some(a);
     }
     let a = result.ok_or("no run")?;
+    // CPU time of the pass without the component step (wall time is unreliable on a
+    // shared machine).
+    let no_components = AnalysisOptions {
+        components: false,
+        ..AnalysisOptions::default()
+    };
+    let cpu0 = cpu_seconds();
+    for _ in 0..repeat.max(1) {
+        analyze(&volume, &no_components, &Progress::none())?;
+    }
+    let cpu_pass = (cpu_seconds() - cpu0) / repeat.max(1) as f64;
+    println!("CPU per run without components: {cpu_pass:.2} s");
     let scan_merge = a.timing("scan").unwrap_or(0.0) + a.timing("merge").unwrap_or(0.0);
     println!("analysis (cells, walls, cubes, layers) last run: {scan_merge:.3} s");
     println!(
@@ -97,6 +114,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// User + system CPU seconds of this process (all threads), from /proc/self/stat.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after_name = stat.rsplit(')').next().unwrap_or("");
+    let fields: Vec<&str> = after_name.split_whitespace().collect();
+    // Fields 14 and 15 of stat (utime, stime) are at 11 and 12 after the name.
+    let ticks: f64 = [11, 12]
+        .iter()
+        .filter_map(|&i| fields.get(i).and_then(|f| f.parse::<f64>().ok()))
+        .sum();
+    ticks / 100.0
 }
 
 fn peak_rss() -> String {

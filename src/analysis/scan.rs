@@ -232,7 +232,13 @@ impl Scanner {
             self.end_run(run, p);
             *run = self.start_run(v.to_u32(), p, j, k);
         }
-        let (ax, by, cz) = (a[p + 1], b[p], c[p]);
+        let (ax, by, bx, cz) = (a[p + 1], b[p], b[p + 1], c[p]);
+        let (cx, dd, dx) = (c[p + 1], d[p], d[p + 1]);
+        let mixed = (ax ^ v) | (by ^ v) | (bx ^ v) | (cz ^ v) | (cx ^ v) | (dd ^ v) | (dx ^ v);
+        if mixed == T::default() {
+            // The 3 faces of voxel p lie inside its cube: a uniform cube has none.
+            return;
+        }
         if ax != v {
             self.face(0, v.to_u32(), ax.to_u32());
         }
@@ -242,12 +248,8 @@ impl Scanner {
         if cz != v {
             self.face(2, v.to_u32(), cz.to_u32());
         }
-        let (bx, cx, dd, dx) = (b[p + 1], c[p + 1], d[p], d[p + 1]);
-        let mixed = (ax ^ v) | (by ^ v) | (bx ^ v) | (cz ^ v) | (cx ^ v) | (dd ^ v) | (dx ^ v);
-        if mixed != T::default() {
-            let cube = [v, ax, by, bx, cz, cx, dd, dx].map(Sample::to_u32);
-            self.cube(cube, [p as u64, j as u64, k as u64]);
-        }
+        let cube = [v, ax, by, bx, cz, cx, dd, dx].map(Sample::to_u32);
+        self.cube(cube, [p as u64, j as u64, k as u64]);
     }
 
     /// Voxel `p` with possibly missing neighbours: run and the faces that exist.
