@@ -5,6 +5,7 @@
 //! delaunay_xyz tetra  IN.xyz OUT.tets      # "x y z" per line -> sorted tetrahedra
 //! delaunay_xyz random N SEED OUT.xyz       # N uniform points in the unit cube
 //! delaunay_xyz grid   N SEED JITTER OUT.xyz # N×N×N lattice, each point moved by ±JITTER
+//! delaunay_xyz sphere N SEED OUT.xyz     # N points on the unit sphere, then its centre
 //! delaunay_xyz bench  N SEED               # time N random points, print figures
 //! ```
 //! Output of `tetra`: one finite tetrahedron per line, its four point indices (0-based,
@@ -26,9 +27,10 @@ fn main() -> ExitCode {
         Some("tetra") if args.len() == 3 => tetra(&args[1], &args[2]),
         Some("random") if args.len() == 4 => random(&args[1], &args[2], &args[3]),
         Some("grid") if args.len() == 5 => grid(&args[1], &args[2], &args[3], &args[4]),
+        Some("sphere") if args.len() == 4 => sphere(&args[1], &args[2], &args[3]),
         Some("bench") if args.len() == 3 => bench(&args[1], &args[2]),
         _ => Err("usage: delaunay_xyz tetra IN OUT | random N SEED OUT | \
-                  grid N SEED JITTER OUT | bench N SEED"
+                  grid N SEED JITTER OUT | sphere N SEED OUT | bench N SEED"
             .into()),
     };
     match run {
@@ -121,6 +123,19 @@ fn grid(n: &str, seed: &str, jitter: &str, output: &str) -> Res<()> {
             }
         }
     }
+    write_xyz(output, &pts)
+}
+
+fn sphere(n: &str, seed: &str, output: &str) -> Res<()> {
+    let n: usize = parse(n, "N")?;
+    let mut rng = Rng::new(parse(seed, "seed")?);
+    let mut pts: Vec<[f64; 3]> = (0..n)
+        .map(|_| {
+            let v = [rng.normal(), rng.normal(), rng.normal()];
+            dracostem::geometry::vec::normalize(v)
+        })
+        .collect();
+    pts.push([0.0; 3]);
     write_xyz(output, &pts)
 }
 

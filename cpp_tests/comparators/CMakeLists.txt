@@ -66,6 +66,11 @@ dracostem_delaunay_comparison(jittered_grid_12 GENERATE grid 12 4 0.2)
 # Exact lattice: massively co-spherical, decided by the symbolic perturbation only
 # (both use the lexicographic perturbation of CGAL's Delaunay_triangulation_3).
 dracostem_delaunay_comparison(lattice_6 GENERATE grid 6 0 0)
+dracostem_delaunay_comparison(lattice_10 GENERATE grid 10 0 0)
+# A lattice moved by about one ulp: exact predicates needed, naive floating point fails.
+dracostem_delaunay_comparison(ulp_lattice_8 GENERATE grid 8 5 1e-15)
+# Points on a sphere (rounded to doubles: nearly co-spherical) and their centre.
+dracostem_delaunay_comparison(sphere_2000 GENERATE sphere 2000 6)
 
 if(DEFINED DRACOSTEM_CLI)
   if(NOT DEFINED DRACOSTEM_DATA)

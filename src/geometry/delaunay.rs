@@ -32,7 +32,9 @@ use std::cmp::Ordering;
 pub const NO_NEIGHBOR: u32 = u32::MAX;
 
 /// Largest accepted coordinate magnitude: the in-sphere determinant is of degree 5 in the
-/// coordinates and must not overflow.
+/// coordinates and must not overflow. (Symmetrically, the predicates are exact only while
+/// the products of coordinate differences do not underflow: points closer than ~1e-60 to
+/// each other but not equal are outside their guarantee; micrometre positions never are.)
 pub const MAX_COORDINATE: f64 = 1e60;
 
 /// The infinite vertex, used only inside the builder.

@@ -162,6 +162,33 @@ fn cubic_lattice_is_a_delaunay_triangulation_of_the_cube() {
 }
 
 #[test]
+fn lattice_moved_by_one_ulp_is_still_delaunay() {
+    let mut rng = Rng::new(9);
+    // Coordinates 1..=5 moved by -1, 0 or +1 ulp (away from 0, where Shewchuk's
+    // predicates would underflow).
+    let pts: Vec<Vec3> = lattice(5)
+        .into_iter()
+        .map(|p| {
+            p.map(|c| {
+                let bits = (c + 1.0).to_bits();
+                f64::from_bits(bits + rng.below(3) - 1)
+            })
+        })
+        .collect();
+    let d = delaunay_3d(&pts).unwrap();
+    check_invariants(&d, &pts);
+    check_empty_spheres(&d, &pts);
+}
+
+#[test]
+fn larger_lattice_is_locally_delaunay() {
+    let pts = lattice(10);
+    let d = delaunay_3d(&pts).unwrap();
+    check_invariants(&d, &pts);
+    assert!((total_volume(&d, &pts) - 729.0).abs() < 1e-9);
+}
+
+#[test]
 fn exactly_cospherical_points() {
     // All integer points at distance 3 from the origin: (±3,0,0)... and (±2,±2,±1)...
     let mut pts = Vec::new();

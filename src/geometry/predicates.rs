@@ -134,7 +134,7 @@ mod tests {
                 let exact = -((j - i).signum() as f64);
                 let s = orient3d(a, b, c, p);
                 assert!(s.signum() == exact || (s == 0.0 && exact == 0.0), "{i} {j}");
-                let naive = tetra_signed_volume(p, a, b, c) * -1.0;
+                let naive = -tetra_signed_volume(p, a, b, c);
                 if (naive > 0.0) != (exact > 0.0) || (naive == 0.0) != (exact == 0.0) {
                     naive_wrong += 1;
                 }
