@@ -2,5 +2,6 @@
 //! small vector helpers.
 
 pub mod delaunay;
+pub mod hull;
 pub mod predicates;
 pub mod vec;
