@@ -6,6 +6,7 @@
 //! delaunay_xyz random N SEED OUT.xyz       # N uniform points in the unit cube
 //! delaunay_xyz grid   N SEED JITTER OUT.xyz # N×N×N lattice, each point moved by ±JITTER
 //! delaunay_xyz sphere N SEED OUT.xyz     # N points on the unit sphere, then its centre
+//! delaunay_xyz barycenters IMAGE OUT.xyz # cell barycenters (µm) of a label image, by label
 //! delaunay_xyz bench  N SEED               # time N random points, print figures
 //! ```
 //! Output of `tetra`: one finite tetrahedron per line, its four point indices (0-based,
@@ -28,9 +29,11 @@ fn main() -> ExitCode {
         Some("random") if args.len() == 4 => random(&args[1], &args[2], &args[3]),
         Some("grid") if args.len() == 5 => grid(&args[1], &args[2], &args[3], &args[4]),
         Some("sphere") if args.len() == 4 => sphere(&args[1], &args[2], &args[3]),
+        Some("barycenters") if args.len() == 3 => barycenters(&args[1], &args[2]),
         Some("bench") if args.len() == 3 => bench(&args[1], &args[2]),
         _ => Err("usage: delaunay_xyz tetra IN OUT | random N SEED OUT | \
-                  grid N SEED JITTER OUT | sphere N SEED OUT | bench N SEED"
+                  grid N SEED JITTER OUT | sphere N SEED OUT | \
+                  barycenters IMAGE OUT | bench N SEED"
             .into()),
     };
     match run {
@@ -136,6 +139,44 @@ fn sphere(n: &str, seed: &str, output: &str) -> Res<()> {
         })
         .collect();
     pts.push([0.0; 3]);
+    write_xyz(output, &pts)
+}
+
+/// Largest label handled by the dense accumulation of [`barycenters`].
+const MAX_DENSE_LABEL: u32 = 1 << 24;
+
+/// Mean voxel-centre position of every non-background label (a stand-in for the analysis
+/// step, so that the CGAL comparison can run on real images).
+fn barycenters(image: &str, output: &str) -> Res<()> {
+    let volume = dracostem::image::load(image, &dracostem::image::LoadOptions::default())
+        .map_err(|e| e.to_string())?;
+    let [nx, ny, nz] = volume.shape();
+    let data = volume.data();
+    let max_label = (0..data.len()).map(|i| data.get(i)).max().unwrap_or(0);
+    if max_label >= MAX_DENSE_LABEL {
+        return Err(format!(
+            "{image}: label {max_label} too large for this example"
+        ));
+    }
+    let mut sums = vec![([0.0f64; 3], 0u64); max_label as usize + 1];
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let entry = &mut sums[volume.label(i, j, k) as usize];
+                entry.0[0] += i as f64;
+                entry.0[1] += j as f64;
+                entry.0[2] += k as f64;
+                entry.1 += 1;
+            }
+        }
+    }
+    let vs = volume.voxel_size();
+    let pts: Vec<[f64; 3]> = sums
+        .iter()
+        .enumerate()
+        .filter(|&(label, s)| s.1 > 0 && label as u32 != volume.background())
+        .map(|(_, (sum, count))| [0, 1, 2].map(|a| sum[a] / *count as f64 * vs[a]))
+        .collect();
     write_xyz(output, &pts)
 }
 

@@ -1,6 +1,7 @@
 # One Delaunay comparison (run with cmake -P by the tests of CMakeLists.txt):
-# 1. the points: `DELAUNAY_XYZ GENERATE... XYZ` when GENERATE is set, or
-#    `CLI info --barycenters XYZ IMAGE` when IMAGE is set, else the existing file XYZ;
+# 1. the points: `DELAUNAY_XYZ GENERATE... XYZ` when GENERATE is set; when IMAGE is set,
+#    its cell barycenters by `CLI info --barycenters XYZ IMAGE` if CLI is set, else by
+#    `DELAUNAY_XYZ barycenters IMAGE XYZ`;
 # 2. `DELAUNAY_XYZ tetra XYZ OUT.rust.tets` and `CGAL_DELAUNAY XYZ OUT.cgal.tets`;
 # 3. the two files must be identical and non-empty.
 
@@ -14,10 +15,16 @@ endfunction()
 if(GENERATE)
   run_checked("${DELAUNAY_XYZ}" ${GENERATE} "${XYZ}")
 elseif(IMAGE)
-  run_checked("${CLI}" info --barycenters "${XYZ}" "${IMAGE}")
-endif()
-if(NOT EXISTS "${XYZ}")
-  message(FATAL_ERROR "no point file ${XYZ}")
+  if(NOT EXISTS "${IMAGE}")
+    message(FATAL_ERROR "real image missing: ${IMAGE} (set DRACOSTEM_DATA)")
+  endif()
+  if(CLI)
+    run_checked("${CLI}" info --barycenters "${XYZ}" "${IMAGE}")
+  else()
+    run_checked("${DELAUNAY_XYZ}" barycenters "${IMAGE}" "${XYZ}")
+  endif()
+else()
+  message(FATAL_ERROR "nothing to compare: set GENERATE or IMAGE")
 endif()
 
 run_checked("${DELAUNAY_XYZ}" tetra "${XYZ}" "${OUT}.rust.tets")
