@@ -43,6 +43,10 @@ const INFINITE: u32 = u32::MAX;
 const FREE: u32 = u32::MAX - 1;
 /// Seed of the insertion-order shuffle (the result does not depend on it, the speed does).
 const BRIO_SEED: u64 = 0x0DE1_A0A7;
+/// Empty slot of the face-pairing table (no edge has this key: its two ends differ).
+const EMPTY_KEY: u64 = u64::MAX;
+/// Face-pairing table entry already matched.
+const MATCHED: u32 = u32::MAX;
 /// Rounds smaller than this are not split further.
 const BRIO_MIN_ROUND: usize = 64;
 /// Bits per axis of the Hilbert keys.
@@ -349,6 +353,9 @@ struct Builder<'a> {
     conflicts: Vec<u32>,
     boundary: Vec<(u32, u8)>,
     edges: Vec<(u64, u32, u8)>,
+    /// Open-addressing table of [`Builder::link_edges`]: (edge key, tetrahedron, face).
+    table: Vec<(u64, u32, u8)>,
+    used_slots: Vec<usize>,
 }
 
 impl<'a> Builder<'a> {
@@ -367,6 +374,8 @@ impl<'a> Builder<'a> {
             conflicts: Vec::new(),
             boundary: Vec::new(),
             edges: Vec::new(),
+            table: Vec::new(),
+            used_slots: Vec::new(),
         };
         b.alloc(simplex);
         for (i, face) in OUTWARD_FACES.iter().enumerate() {
@@ -597,20 +606,57 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Pairs the recorded faces by edge and links the two tetrahedra of each pair.
+    /// Pairs the recorded faces by edge (each cavity-boundary edge is in exactly two new
+    /// faces) through an open-addressing table, and links the two tetrahedra of each pair.
     fn link_edges(&mut self) -> Result<()> {
-        self.edges.sort_unstable_by_key(|e| e.0);
-        for pair in self.edges.chunks(2) {
-            let [(ka, ta, ja), (kb, tb, jb)] = pair else {
-                return Err(Error::new(ErrorKind::Algorithm, "Delaunay: open cavity"));
-            };
-            if ka != kb {
-                return Err(Error::new(ErrorKind::Algorithm, "Delaunay: open cavity"));
-            }
-            self.nbrs[*ta as usize][*ja as usize] = *tb;
-            self.nbrs[*tb as usize][*jb as usize] = *ta;
+        let open_cavity = || Error::new(ErrorKind::Algorithm, "Delaunay: open cavity");
+        let need = (self.edges.len() * 2).next_power_of_two().max(64);
+        if self.table.len() < need {
+            self.table = vec![(EMPTY_KEY, 0, 0); need];
         }
-        Ok(())
+        let mask = self.table.len() - 1;
+        let (edges, table, used, nbrs) = (
+            &self.edges,
+            &mut self.table,
+            &mut self.used_slots,
+            &mut self.nbrs,
+        );
+        let mut open = 0usize;
+        let mut result = Ok(());
+        for &(key, t, j) in edges {
+            let mut h = (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & mask;
+            loop {
+                let slot = &mut table[h];
+                if slot.0 == EMPTY_KEY {
+                    *slot = (key, t, j);
+                    used.push(h);
+                    open += 1;
+                    break;
+                }
+                if slot.0 == key {
+                    let (u, i) = (slot.1, slot.2);
+                    if u == MATCHED {
+                        result = Err(open_cavity());
+                    }
+                    slot.1 = MATCHED;
+                    open = open.wrapping_sub(1);
+                    if u != MATCHED {
+                        nbrs[t as usize][j as usize] = u;
+                        nbrs[u as usize][i as usize] = t;
+                    }
+                    break;
+                }
+                h = (h + 1) & mask;
+            }
+        }
+        for &h in used.iter() {
+            table[h].0 = EMPTY_KEY;
+        }
+        used.clear();
+        if open != 0 {
+            result = Err(open_cavity());
+        }
+        result
     }
 
     /// The finite tetrahedra, renumbered, with hull faces marked [`NO_NEIGHBOR`].
