@@ -185,18 +185,18 @@ fn validate_input(points: &[Vec3]) -> Result<()> {
     Ok(())
 }
 
-/// Lexicographic order on coordinates (x, then y, then z); inputs are finite.
+/// Numeric lexicographic order on coordinates (x, then y, then z; -0 equals 0), as CGAL's
+/// `compare_xyz`. Inputs are finite, so the comparison is total.
 fn lex_cmp(a: &Vec3, b: &Vec3) -> Ordering {
-    a[0].total_cmp(&b[0])
-        .then(a[1].total_cmp(&b[1]))
-        .then(a[2].total_cmp(&b[2]))
+    let cmp = |x: f64, y: f64| x.partial_cmp(&y).unwrap_or(Ordering::Equal);
+    cmp(a[0], b[0]).then(cmp(a[1], b[1])).then(cmp(a[2], b[2]))
 }
 
 /// Splits the point indices into the kept ones (ascending) and the duplicates.
 fn deduplicate(points: &[Vec3]) -> (Vec<u32>, Vec<(u32, u32)>) {
     let mut sorted: Vec<u32> = (0..points.len() as u32).collect();
-    // -0.0 and 0.0 are the same position: normalise before comparing.
-    let key = |i: u32| points[i as usize].map(|c| if c == 0.0 { 0.0 } else { c });
+    // Numeric comparison: -0.0 and 0.0 are the same position.
+    let key = |i: u32| points[i as usize];
     sorted.sort_unstable_by(|&a, &b| lex_cmp(&key(a), &key(b)).then(a.cmp(&b)));
     let mut unique = Vec::with_capacity(points.len());
     let mut duplicates = Vec::new();
