@@ -463,3 +463,51 @@ pub fn no_tetrahedra_error(what: &str) -> Error {
         ),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eccentricity_is_zero_for_a_regular_tetrahedron_and_near_one_for_a_sliver() {
+        let s = 1.0 / 2f64.sqrt();
+        let regular = [
+            [1.0, 0.0, -s],
+            [-1.0, 0.0, -s],
+            [0.0, 1.0, s],
+            [0.0, -1.0, s],
+        ];
+        assert!(eccentricity(regular[0], regular[1], regular[2], regular[3]).abs() < 1e-12);
+        let sliver = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.01],
+        ];
+        assert!(eccentricity(sliver[0], sliver[1], sliver[2], sliver[3]) > 0.95);
+    }
+
+    #[test]
+    fn distance_percentile_uses_cell_pairs_of_corners_only() {
+        let complex = AdjacencyComplex {
+            labels: vec![2, 3, 4, 5],
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
+            tetrahedra: vec![[0, 1, 2, 3]],
+        };
+        let corner = |labels| Corner {
+            labels,
+            position: [0.0; 3],
+            cubes: 1,
+        };
+        // Only pairs among 2, 3, 4 (5 appears with the background only).
+        let d = corner_pair_distance_percentile(&complex, &[corner([1, 2, 3, 4])], 1);
+        let expected = [1.0, 2.0, 5f64.sqrt()];
+        let rank = 0.99 * 2.0;
+        let want = expected[1] + (rank - 1.0) * (expected[2] - expected[1]);
+        assert!((d - want).abs() < 1e-12);
+        assert_eq!(
+            corner_pair_distance_percentile(&complex, &[], 1),
+            DEFAULT_MAXIMAL_DISTANCE
+        );
+    }
+}

@@ -288,3 +288,59 @@ pub fn check_distinct_positions(positions: &[Vec3]) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inside(p: [Vec3; 4], x: Vec3) -> bool {
+        let v = tetra_signed_volume(p[0], p[1], p[2], p[3]);
+        (0..4).all(|i| {
+            let mut q = p;
+            q[i] = x;
+            tetra_signed_volume(q[0], q[1], q[2], q[3]) / v > 0.0
+        })
+    }
+
+    #[test]
+    fn well_shaped_tetrahedron_keeps_its_circumcenter() {
+        let p = [
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+            [-0.5, -1.0, 1.0],
+        ];
+        let c = tetra_circumcenter(p[0], p[1], p[2], p[3]).unwrap();
+        assert!(inside(p, c));
+        assert!(distance(tetra_dual_point(p, 0.1), c) < 1e-12);
+    }
+
+    #[test]
+    fn obtuse_tetrahedron_uses_the_face_opposite_the_negative_weight() {
+        // The circumcenter lies far beyond face (0, 1, 2) (opposite vertex 3, the flat apex),
+        // not beyond the face opposite vertex 0 that the reference would use.
+        let p = [
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [0.0, 4.0, 0.0],
+            [1.0, 1.0, 0.3],
+        ];
+        let c = tetra_circumcenter(p[0], p[1], p[2], p[3]).unwrap();
+        assert!(!inside(p, c));
+        let x = tetra_dual_point(p, 0.1);
+        assert!(inside(p, x), "{x:?} not inside");
+        // Circumcenter of face 012 is (2, 2, 0); shrunk 10 % towards the centroid.
+        let g = centroid(p);
+        let expected = add([2.0, 2.0, 0.0], scale(sub(g, [2.0, 2.0, 0.0]), 0.1));
+        assert!(distance(x, expected) < 1e-9, "{x:?} vs {expected:?}");
+    }
+
+    #[test]
+    fn obtuse_triangle_falls_back_to_the_long_edge_midpoint() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 0.5, 0.0]);
+        assert!(triangle_circumcenter_inside(a, b, c).is_none());
+        assert!(distance(triangle_dual_point(a, b, c, 0.0), [2.0, 0.0, 0.0]) < 1e-12);
+        let acute = triangle_circumcenter_inside(a, b, [2.0, 3.0, 0.0]).unwrap();
+        assert!((distance(acute, a) - distance(acute, [2.0, 3.0, 0.0])).abs() < 1e-12);
+    }
+}

@@ -173,3 +173,51 @@ fn inside_polygon(polygon: &[Point2<f64>], p: Point2<f64>) -> bool {
     }
     inside
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_basis_is_orthonormal_for_axis_normals() {
+        for n in [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, -1.0],
+            normalize([1.0, 1.0, 1.0]),
+        ] {
+            let (u, v) = plane_basis(n);
+            assert!((norm(u) - 1.0).abs() < 1e-12 && (norm(v) - 1.0).abs() < 1e-12);
+            assert!(dot(u, n).abs() < 1e-12 && dot(v, n).abs() < 1e-12 && dot(u, v).abs() < 1e-12);
+            let w = cross(u, v);
+            assert!((dot(w, n) - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn cdt_of_a_concave_polygon_keeps_its_orientation() {
+        // An L-shaped hexagon in the plane x = 1 (normal along +x), counter-clockwise about +x.
+        let pts: Vec<Vec3> = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ]
+        .iter()
+        .map(|&[y, z]| [1.0, y, z])
+        .collect();
+        let cycle: Vec<u32> = (0..6).collect();
+        let triangles = polygon_cdt(&pts, &cycle).unwrap();
+        assert_eq!(triangles.len(), 4);
+        let mut area = 0.0;
+        for t in &triangles {
+            let [a, b, c] = t.map(|v| pts[v as usize]);
+            let n = crate::geometry::vec::triangle_cross(a, b, c);
+            assert!(n[0] > 0.0, "triangle {t:?} flipped");
+            area += 0.5 * n[0];
+        }
+        assert!((area - 3.0).abs() < 1e-12);
+    }
+}
