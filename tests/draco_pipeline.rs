@@ -1,18 +1,15 @@
-//! Voronoi-Star pipeline on synthetic tissues: adjacency-complex invariants after carving,
-//! mesh invariants, cell 2-adjacency against the image corners, degenerate inputs.
+//! Voronoi-Star and DRACO-Star pipelines on synthetic tissues: adjacency-complex invariants
+//! after carving, mesh invariants, cell 2-adjacency against the image corners, degenerate
+//! inputs.
 
 mod draco_common;
 
-use draco_common::{
-    TissueParams, assert_mesh_valid, bowyer_watson, cell_2_adjacency, synthetic_tissue,
-};
+use draco_common::{Tissue, TissueParams, assert_mesh_valid, cell_2_adjacency, synthetic_tissue};
 use dracostem::ErrorKind;
 use dracostem::analysis::CellStats;
 use dracostem::complex::check_tetrahedra;
 use dracostem::draco::carve::{CarveOptions, carve};
-use dracostem::draco::pipeline::{
-    DracoInput, DracoOptions, Method, delaunay_complex, reconstruct_with,
-};
+use dracostem::draco::pipeline::{DracoOptions, Method, delaunay_complex, reconstruct};
 use dracostem::draco::triangulate::InterfaceTriangulation;
 use dracostem::progress::Progress;
 
@@ -23,7 +20,7 @@ fn voronoi_options() -> DracoOptions {
     }
 }
 
-fn small_tissue() -> draco_common::Tissue {
+fn small_tissue() -> Tissue {
     synthetic_tissue(&TissueParams {
         cells: 60,
         radius: 12.0,
@@ -34,18 +31,26 @@ fn small_tissue() -> draco_common::Tissue {
     })
 }
 
+/// A tissue hard enough for Voronoi (anisotropic, weighted cells), as real meristems are.
+fn hard_tissue() -> Tissue {
+    synthetic_tissue(&TissueParams {
+        cells: 380,
+        radius: 21.0,
+        voxel: 0.5,
+        anisotropy: 1.6,
+        weight_spread: 1.0,
+        seed: 11,
+    })
+}
+
 #[test]
 fn delaunay_and_carved_complexes_are_valid_tetrahedrizations() {
     let tissue = small_tissue();
-    let delaunay = delaunay_complex(&tissue.cells, 1, 1.0, &bowyer_watson).unwrap();
+    let corners = &tissue.adjacency.corners;
+    let delaunay = delaunay_complex(&tissue.adjacency.cells, 1, 1.0).unwrap();
     check_tetrahedra(&delaunay.tetrahedra, &delaunay.positions).unwrap();
-    let (carved, report) = carve(
-        &delaunay,
-        &tissue.volume,
-        &tissue.corners,
-        &CarveOptions::default(),
-    )
-    .unwrap();
+    let (carved, report) =
+        carve(&delaunay, &tissue.volume, corners, &CarveOptions::default()).unwrap();
     let stats = check_tetrahedra(&carved.tetrahedra, &carved.positions).unwrap();
     assert!(
         report.carved_tetrahedra > 0,
@@ -56,26 +61,19 @@ fn delaunay_and_carved_complexes_are_valid_tetrahedrizations() {
         carved.labels.len() + report.dropped_cells,
         delaunay.labels.len()
     );
-    // Every remaining cell is in a tetrahedron.
     let mut used = vec![false; carved.labels.len()];
     carved
         .tetrahedra
         .iter()
         .flatten()
         .for_each(|&v| used[v as usize] = true);
-    assert!(used.iter().all(|&u| u));
+    assert!(used.iter().all(|&u| u), "a kept cell is in no tetrahedron");
 }
 
 #[test]
 fn voronoi_star_mesh_is_valid() {
     let tissue = small_tissue();
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
-    let out =
-        reconstruct_with(input, &voronoi_options(), &bowyer_watson, &Progress::none()).unwrap();
+    let out = reconstruct(tissue.input(), &voronoi_options(), &Progress::none()).unwrap();
     assert_mesh_valid(&out.mesh);
     // Every cell of the carved complex has a closed surface in the mesh.
     let mut cells: Vec<u32> = out
@@ -94,7 +92,7 @@ fn voronoi_star_mesh_is_valid() {
         out.mesh.vertices.len(),
         out.dual.complex.count(0) + out.dual.complex.count(2)
     );
-    let jaccard = cell_2_adjacency(&out.mesh, &tissue.corners);
+    let jaccard = cell_2_adjacency(&out.mesh, &tissue.adjacency.corners);
     assert!(
         jaccard > 0.5 && jaccard <= 1.0,
         "cell 2-adjacency {jaccard}"
@@ -104,16 +102,11 @@ fn voronoi_star_mesh_is_valid() {
 #[test]
 fn delaunay_interface_triangulation_is_valid_and_adds_no_vertex() {
     let tissue = small_tissue();
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
     let options = DracoOptions {
         triangulation: InterfaceTriangulation::Delaunay,
         ..voronoi_options()
     };
-    let out = reconstruct_with(input, &options, &bowyer_watson, &Progress::none()).unwrap();
+    let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
     assert_mesh_valid(&out.mesh);
     assert!(out.mesh.vertices.len() < out.dual.complex.count(0) + out.dual.complex.count(2));
 }
@@ -121,13 +114,8 @@ fn delaunay_interface_triangulation_is_valid_and_adds_no_vertex() {
 #[test]
 fn pipeline_is_deterministic() {
     let tissue = small_tissue();
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
-    let a = reconstruct_with(input, &voronoi_options(), &bowyer_watson, &Progress::none()).unwrap();
-    let b = reconstruct_with(input, &voronoi_options(), &bowyer_watson, &Progress::none()).unwrap();
+    let a = reconstruct(tissue.input(), &voronoi_options(), &Progress::none()).unwrap();
+    let b = reconstruct(tissue.input(), &voronoi_options(), &Progress::none()).unwrap();
     assert_eq!(a.mesh, b.mesh);
 }
 
@@ -146,7 +134,7 @@ fn cell(label: u32, barycenter: [f64; 3]) -> CellStats {
 #[test]
 fn too_few_or_coplanar_cells_are_a_no_cells_error() {
     let three: Vec<CellStats> = (0..3).map(|i| cell(i + 2, [i as f64, 0.0, 0.0])).collect();
-    let err = delaunay_complex(&three, 1, 1.0, &bowyer_watson).unwrap_err();
+    let err = delaunay_complex(&three, 1, 1.0).unwrap_err();
     assert_eq!(err.kind, ErrorKind::NoCells);
     let flat: Vec<CellStats> = (0..9)
         .map(|i| {
@@ -156,60 +144,45 @@ fn too_few_or_coplanar_cells_are_a_no_cells_error() {
             )
         })
         .collect();
-    let err = delaunay_complex(&flat, 1, 1.0, &bowyer_watson).unwrap_err();
+    let err = delaunay_complex(&flat, 1, 1.0).unwrap_err();
     assert_eq!(err.kind, ErrorKind::NoCells);
-}
-
-#[test]
-fn draco_method_reports_unavailable_until_the_optimizer_lands() {
-    let tissue = small_tissue();
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
-    let err = reconstruct_with(
-        input,
-        &DracoOptions::default(),
-        &bowyer_watson,
-        &Progress::none(),
-    )
-    .unwrap_err();
-    assert_eq!(err.kind, ErrorKind::Algorithm);
-}
-
-/// A tissue hard enough for Voronoi (anisotropic, weighted cells), as real meristems are.
-fn hard_tissue() -> draco_common::Tissue {
-    synthetic_tissue(&TissueParams {
-        cells: 380,
-        radius: 21.0,
-        voxel: 0.5,
-        anisotropy: 1.6,
-        weight_spread: 1.0,
-        seed: 11,
-    })
 }
 
 #[test]
 fn voronoi_star_on_a_hard_tissue_is_valid_and_below_080() {
     let tissue = hard_tissue();
-    assert!(tissue.cells.len() >= 300, "{} cells", tissue.cells.len());
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
-    let out =
-        reconstruct_with(input, &voronoi_options(), &bowyer_watson, &Progress::none()).unwrap();
+    assert!(
+        tissue.adjacency.cells.len() >= 300,
+        "{} cells",
+        tissue.adjacency.cells.len()
+    );
+    let out = reconstruct(tissue.input(), &voronoi_options(), &Progress::none()).unwrap();
     assert_mesh_valid(&out.mesh);
     assert!(
         out.complex.labels.len() >= 290,
         "{} cells kept",
         out.complex.labels.len()
     );
-    let jaccard = cell_2_adjacency(&out.mesh, &tissue.corners);
+    let jaccard = cell_2_adjacency(&out.mesh, &tissue.adjacency.corners);
     assert!(
         (0.5..0.80).contains(&jaccard),
         "Voronoi-Star cell 2-adjacency {jaccard}"
     );
+}
+
+#[test]
+fn draco_star_on_a_hard_tissue_beats_voronoi_and_reaches_090() {
+    let tissue = hard_tissue();
+    let corners = &tissue.adjacency.corners;
+    let voronoi = reconstruct(tissue.input(), &voronoi_options(), &Progress::none()).unwrap();
+    let draco = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none()).unwrap();
+    assert_mesh_valid(&draco.mesh);
+    check_tetrahedra(&draco.complex.tetrahedra, &draco.complex.positions).unwrap();
+    let (v, d) = (
+        cell_2_adjacency(&voronoi.mesh, corners),
+        cell_2_adjacency(&draco.mesh, corners),
+    );
+    eprintln!("cell 2-adjacency: Voronoi-Star {v:.4}, DRACO-Star {d:.4}");
+    assert!(d > v, "DRACO {d} not above Voronoi {v}");
+    assert!(d >= 0.90, "DRACO cell 2-adjacency {d}");
 }

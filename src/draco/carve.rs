@@ -181,29 +181,36 @@ impl Carver<'_> {
     }
 }
 
+impl<'a> Carver<'a> {
+    fn new(complex: &'a AdjacencyComplex) -> Result<Self> {
+        if complex.labels.len() != complex.positions.len() {
+            return Err(Error::invalid(
+                "adjacency complex labels and positions differ in length",
+            ));
+        }
+        let simplicial = from_tetrahedra(&complex.tetrahedra, complex.positions.len())?;
+        let alive_count = (0..simplicial.triangles.len())
+            .map(|t| simplicial.complex.coboundary(2, t as u32).len() as u8)
+            .collect();
+        Ok(Carver {
+            alive: vec![true; simplicial.tetrahedra.len()],
+            complex: simplicial,
+            positions: &complex.positions,
+            alive_count,
+        })
+    }
+}
+
 /// Carves `complex` (the Delaunay complex of the cell barycenters) against the tissue of
-/// `volume` and the image `corners`, and drops the cells left in no tetrahedron.
+/// `volume` and the image `corners`, cleans the non-manifold boundary and drops the cells
+/// left in no tetrahedron.
 pub fn carve(
     complex: &AdjacencyComplex,
     volume: &LabelVolume,
     corners: &[Corner],
     options: &CarveOptions,
 ) -> Result<(AdjacencyComplex, CarveReport)> {
-    if complex.labels.len() != complex.positions.len() {
-        return Err(Error::invalid(
-            "adjacency complex labels and positions differ in length",
-        ));
-    }
-    let simplicial = from_tetrahedra(&complex.tetrahedra, complex.positions.len())?;
-    let alive_count = (0..simplicial.triangles.len())
-        .map(|t| simplicial.complex.coboundary(2, t as u32).len() as u8)
-        .collect();
-    let mut carver = Carver {
-        alive: vec![true; simplicial.tetrahedra.len()],
-        complex: simplicial,
-        positions: &complex.positions,
-        alive_count,
-    };
+    let mut carver = Carver::new(complex)?;
     let maximal_distance = options
         .maximal_distance
         .unwrap_or_else(|| corner_pair_distance_percentile(complex, corners, volume.background()));
@@ -216,6 +223,23 @@ pub fn carve(
     let (carved, dropped) = compact(complex, &carver);
     report.dropped_cells = dropped;
     Ok((carved, report))
+}
+
+/// Only the cleaning part of [`carve`]: removes the tetrahedra making the boundary
+/// non-manifold (edges with more than 2 boundary triangles, pinched vertices) and drops the
+/// cells left in no tetrahedron. Makes any complex (e.g. an optimized one) dualizable.
+pub fn clean_boundary(complex: &AdjacencyComplex) -> Result<(AdjacencyComplex, CarveReport)> {
+    let mut carver = Carver::new(complex)?;
+    let cleaned_tetrahedra = clean_non_manifold_boundary(&mut carver);
+    let (cleaned, dropped_cells) = compact(complex, &carver);
+    Ok((
+        cleaned,
+        CarveReport {
+            carved_tetrahedra: 0,
+            cleaned_tetrahedra,
+            dropped_cells,
+        },
+    ))
 }
 
 /// Repeats: remove every boundary triangle failing a criterion with its tetrahedron.

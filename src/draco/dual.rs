@@ -229,13 +229,12 @@ pub fn dualize(
         })
         .collect();
     if options.cell_corner_constraint {
-        let image: HashMap<[u32; 4], Vec3> =
-            corners.iter().map(|c| (c.labels, c.position)).collect();
-        for (p, key) in positions.iter_mut().zip(&vertex_cells) {
-            if let Some(&corner) = image.get(key) {
-                *p = corner;
-            }
-        }
+        apply_corner_constraint(
+            &mut positions,
+            &vertex_cells,
+            corners,
+            options.boundary_shrink,
+        );
     }
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
@@ -258,6 +257,35 @@ pub fn dualize(
         vertex_cells,
         exterior: exterior_label,
     })
+}
+
+/// Moves each dual vertex whose 4 labels are an image corner to the corner position. Several
+/// 4-tuples of one ambiguous (5+ label) cube share one position: when several dual vertices
+/// target the same position, each stops at corner + `shrink`·(own − corner) so that they
+/// stay distinct.
+fn apply_corner_constraint(
+    positions: &mut [Vec3],
+    vertex_cells: &[[u32; 4]],
+    corners: &[Corner],
+    shrink: f64,
+) {
+    let image: HashMap<[u32; 4], Vec3> = corners.iter().map(|c| (c.labels, c.position)).collect();
+    let mut targets: HashMap<[u64; 3], Vec<usize>> = HashMap::new();
+    for (v, key) in vertex_cells.iter().enumerate() {
+        if let Some(corner) = image.get(key) {
+            targets.entry(corner.map(f64::to_bits)).or_default().push(v);
+        }
+    }
+    for (bits, group) in targets {
+        let corner = bits.map(f64::from_bits);
+        for v in &group {
+            positions[*v] = if group.len() == 1 {
+                corner
+            } else {
+                add(corner, scale(sub(positions[*v], corner), shrink))
+            };
+        }
+    }
 }
 
 /// Fails when two positions coincide exactly or one is not finite.

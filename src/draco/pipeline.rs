@@ -9,11 +9,13 @@
 use std::time::{Duration, Instant};
 
 use super::AdjacencyComplex;
-use super::carve::{CarveOptions, CarveReport, carve, no_tetrahedra_error};
+use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahedra_error};
 use super::dual::{DualComplex, DualOptions, dualize};
+use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use crate::analysis::{CellStats, Corner};
+use crate::analysis::{CellStats, Corner, ImageAdjacency};
 use crate::complex::orient3d;
+use crate::geometry::delaunay::delaunay_3d;
 use crate::geometry::vec::{Vec3, norm, triangle_cross};
 use crate::image::LabelVolume;
 use crate::mesh::TissueMesh;
@@ -39,6 +41,8 @@ pub struct DracoOptions {
     pub delaunay_z_scale: f64,
     /// Carving parameters.
     pub carve: CarveOptions,
+    /// DRACO optimization parameters (its seed is replaced by [`DracoOptions::seed`]).
+    pub optimize: OptimizeOptions,
     /// Dualization parameters.
     pub dual: DualOptions,
     /// Interface triangulation.
@@ -53,6 +57,7 @@ impl Default for DracoOptions {
             method: Method::Draco,
             delaunay_z_scale: 1.0,
             carve: CarveOptions::default(),
+            optimize: OptimizeOptions::default(),
             dual: DualOptions::default(),
             triangulation: InterfaceTriangulation::Star,
             seed: 0,
@@ -86,6 +91,17 @@ pub struct DracoInput<'a> {
     pub corners: &'a [Corner],
 }
 
+impl<'a> DracoInput<'a> {
+    /// The input from a label volume and its analysis.
+    pub fn new(volume: &'a LabelVolume, adjacency: &'a ImageAdjacency) -> Self {
+        DracoInput {
+            volume,
+            cells: &adjacency.cells,
+            corners: &adjacency.corners,
+        }
+    }
+}
+
 /// Everything the pipeline produces.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DracoOutput {
@@ -97,21 +113,22 @@ pub struct DracoOutput {
     pub mesh: TissueMesh,
     /// Carving counts.
     pub carve_report: CarveReport,
+    /// Optimization figures (DRACO only).
+    pub optimize_report: Option<OptimizeReport>,
+    /// Boundary cleaning after the optimization (DRACO only).
+    pub clean_report: Option<CarveReport>,
     /// Time per step.
     pub timings: StepTimings,
 }
 
-/// A tetrahedrizer: points → tetrahedra (indices into the points).
-pub type Tetrahedrizer<'a> = &'a dyn Fn(&[Vec3]) -> Result<Vec<[u32; 4]>>;
-
 /// The Delaunay adjacency complex of the cell barycenters (background skipped), with z
 /// scaled by `z_scale` for the tetrahedrization only. Fails with `NoCells` below 4 cells or
-/// when no tetrahedron exists (all cells coplanar).
+/// when no tetrahedron exists (all cells coplanar). Cells sharing a barycenter with another
+/// are in no tetrahedron (carving drops them).
 pub fn delaunay_complex(
     cells: &[CellStats],
     background: u32,
     z_scale: f64,
-    tetrahedrize: Tetrahedrizer,
 ) -> Result<AdjacencyComplex> {
     if !(z_scale.is_finite() && z_scale > 0.0) {
         return Err(Error::invalid(format!(
@@ -138,7 +155,7 @@ pub fn delaunay_complex(
         .iter()
         .map(|p| [p[0], p[1], p[2] * z_scale])
         .collect();
-    let mut tetrahedra = tetrahedrize(&scaled)?;
+    let mut tetrahedra = delaunay_3d(&scaled)?.tetrahedra;
     if tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("the cell barycenters are coplanar"));
     }
@@ -167,48 +184,51 @@ fn spans_3d(points: &[Vec3]) -> bool {
     points.iter().any(|&d| orient3d(a, b, c, d) != 0.0)
 }
 
-/// Runs the pipeline with `tetrahedrize` as the Delaunay step.
-pub fn reconstruct_with(
+/// Runs the pipeline: Delaunay → carve → (DRACO: optimize, clean) → dualize → triangulate.
+/// The mesh is checked against `mesh::invariants` before it is returned.
+pub fn reconstruct(
     input: DracoInput,
     options: &DracoOptions,
-    tetrahedrize: Tetrahedrizer,
     progress: &Progress,
 ) -> Result<DracoOutput> {
     let mut timings = StepTimings::default();
     let background = input.volume.background();
     progress.report("delaunay", 0.0)?;
     let start = Instant::now();
-    let delaunay = delaunay_complex(
-        input.cells,
-        background,
-        options.delaunay_z_scale,
-        tetrahedrize,
-    )?;
+    let delaunay = delaunay_complex(input.cells, background, options.delaunay_z_scale)?;
     timings.delaunay = start.elapsed();
-    progress.report("carve", 0.2)?;
+    progress.report("carve", 0.0)?;
     let start = Instant::now();
     let (carved, carve_report) = carve(&delaunay, input.volume, input.corners, &options.carve)?;
     if carved.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("carving removed every tetrahedron"));
     }
     timings.carve = start.elapsed();
-    progress.report("optimize", 0.4)?;
+    progress.report("optimize", 0.0)?;
     let start = Instant::now();
-    let complex = match options.method {
-        Method::Voronoi => carved,
+    let (complex, optimize_report, clean_report) = match options.method {
+        Method::Voronoi => (carved, None, None),
         Method::Draco => {
-            return Err(Error::new(
-                ErrorKind::Algorithm,
-                "the DRACO optimization is not available in this build yet",
-            ));
+            let corners: Vec<[u32; 4]> = input.corners.iter().map(|c| c.labels).collect();
+            let optimize_options = OptimizeOptions {
+                seed: options.seed,
+                ..options.optimize.clone()
+            };
+            let (optimized, report) =
+                optimize_with_corners(&carved, &corners, background, &optimize_options, progress)?;
+            let (cleaned, clean) = clean_boundary(&optimized)?;
+            if cleaned.tetrahedra.is_empty() {
+                return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
+            }
+            (cleaned, Some(report), Some(clean))
         }
     };
     timings.optimize = start.elapsed();
-    progress.report("dualize", 0.7)?;
+    progress.report("dualize", 0.0)?;
     let start = Instant::now();
     let dual = dualize(&complex, input.volume, input.corners, &options.dual)?;
     timings.dual = start.elapsed();
-    progress.report("triangulate", 0.85)?;
+    progress.report("triangulate", 0.0)?;
     let start = Instant::now();
     let mesh = triangulate(&dual, options.triangulation)?;
     crate::mesh::invariants::check(&mesh)?;
@@ -219,6 +239,8 @@ pub fn reconstruct_with(
         dual,
         mesh,
         carve_report,
+        optimize_report,
+        clean_report,
         timings,
     })
 }

@@ -1,100 +1,16 @@
-//! Test helpers for the draco tests: a brute-force Bowyer–Watson Delaunay (stand-in until
-//! `geometry::delaunay` is on main), a synthetic Voronoi tissue with its cell statistics and
-//! corner 4-tuples (stand-in for `image::synth` + `analysis::analyze`), and mesh checks.
+//! Test helpers for the draco tests: a synthetic weighted anisotropic Voronoi tissue
+//! analysed with `analysis::analyze` (stand-in until `image::synth` is on main), the cell
+//! 2-adjacency and the mesh checks.
 #![allow(dead_code)]
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{HashMap, HashSet};
 
-use dracostem::Result;
-use dracostem::analysis::{CellStats, Corner};
+use dracostem::analysis::{AnalysisOptions, Corner, ImageAdjacency, analyze};
+use dracostem::draco::pipeline::DracoInput;
 use dracostem::image::{LabelData, LabelVolume};
 use dracostem::mesh::TissueMesh;
+use dracostem::progress::Progress;
 use dracostem::rng::Rng;
-
-fn c3(p: [f64; 3]) -> robust::Coord3D<f64> {
-    robust::Coord3D {
-        x: p[0],
-        y: p[1],
-        z: p[2],
-    }
-}
-
-/// Delaunay tetrahedra of `points` by Bowyer–Watson with a brute-force cavity search and
-/// Shewchuk's exact predicates. Tetrahedra touching the far super-tetrahedron are dropped,
-/// so a few hull tetrahedra may be missing (harmless: carving removes hull ones anyway).
-pub fn bowyer_watson(points: &[[f64; 3]]) -> Result<Vec<[u32; 4]>> {
-    let n = points.len();
-    if n < 4 {
-        return Ok(Vec::new());
-    }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let c = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
-    let r = (0..3).map(|k| hi[k] - lo[k]).fold(1.0, f64::max) * 1e3;
-    let mut pts = points.to_vec();
-    pts.push([c[0] - r, c[1] - r, c[2] - r]);
-    pts.push([c[0] + 3.0 * r, c[1] - r, c[2] - r]);
-    pts.push([c[0] - r, c[1] + 3.0 * r, c[2] - r]);
-    pts.push([c[0] - r, c[1] - r, c[2] + 3.0 * r]);
-    let s = n as u32;
-    let positive = |t: [u32; 4], pts: &[[f64; 3]]| {
-        let o = robust::orient3d(
-            c3(pts[t[0] as usize]),
-            c3(pts[t[1] as usize]),
-            c3(pts[t[2] as usize]),
-            c3(pts[t[3] as usize]),
-        );
-        if o > 0.0 { t } else { [t[1], t[0], t[2], t[3]] }
-    };
-    let mut tets: Vec<[u32; 4]> = vec![positive([s, s + 1, s + 2, s + 3], &pts)];
-    for i in 0..n as u32 {
-        let p = c3(pts[i as usize]);
-        let (bad, good): (Vec<[u32; 4]>, Vec<[u32; 4]>) = tets.into_iter().partition(|t| {
-            robust::insphere(
-                c3(pts[t[0] as usize]),
-                c3(pts[t[1] as usize]),
-                c3(pts[t[2] as usize]),
-                c3(pts[t[3] as usize]),
-                p,
-            ) > 0.0
-        });
-        let mut faces: HashMap<[u32; 3], ([u32; 3], u32)> = HashMap::new();
-        for t in &bad {
-            for f in [
-                [t[1], t[2], t[3]],
-                [t[0], t[3], t[2]],
-                [t[0], t[1], t[3]],
-                [t[0], t[2], t[1]],
-            ] {
-                let mut key = f;
-                key.sort_unstable();
-                faces.entry(key).or_insert((f, 0)).1 += 1;
-            }
-        }
-        tets = good;
-        for (_, (f, count)) in faces {
-            if count == 1 {
-                tets.push(positive([f[0], f[1], f[2], i], &pts));
-            }
-        }
-    }
-    let mut out: Vec<[u32; 4]> = tets
-        .into_iter()
-        .filter(|t| t.iter().all(|&v| v < s))
-        .map(|mut t| {
-            t.sort_unstable();
-            t
-        })
-        .collect();
-    out.sort_unstable();
-    Ok(out)
-}
 
 /// Parameters of the synthetic tissue: a ball of weighted, anisotropic Voronoi cells.
 #[derive(Debug, Clone)]
@@ -111,8 +27,13 @@ pub struct TissueParams {
 
 pub struct Tissue {
     pub volume: LabelVolume,
-    pub cells: Vec<CellStats>,
-    pub corners: Vec<Corner>,
+    pub adjacency: ImageAdjacency,
+}
+
+impl Tissue {
+    pub fn input(&self) -> DracoInput<'_> {
+        DracoInput::new(&self.volume, &self.adjacency)
+    }
 }
 
 /// Builds the label volume (background 1, cells 2..), barycenters and 4-label corners.
@@ -156,79 +77,8 @@ pub fn synthetic_tissue(p: &TissueParams) -> Tissue {
         }
     }
     let volume = LabelVolume::new([n; 3], [p.voxel; 3], 1, LabelData::U16(data)).unwrap();
-    let (cells, corners) = analyze(&volume);
-    Tissue {
-        volume,
-        cells,
-        corners,
-    }
-}
-
-/// Barycenters (background skipped) and corner 4-tuples (cubes with exactly 4 labels).
-pub fn analyze(volume: &LabelVolume) -> (Vec<CellStats>, Vec<Corner>) {
-    let [nx, ny, nz] = volume.shape();
-    let vs = volume.voxel_size();
-    let mut sums: BTreeMap<u32, ([f64; 3], u64)> = BTreeMap::new();
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let l = volume.label(i, j, k);
-                if l == volume.background() {
-                    continue;
-                }
-                let e = sums.entry(l).or_insert(([0.0; 3], 0));
-                let x = volume.position(i, j, k);
-                for (sum, xa) in e.0.iter_mut().zip(x) {
-                    *sum += xa;
-                }
-                e.1 += 1;
-            }
-        }
-    }
-    let cells = sums
-        .iter()
-        .map(|(&label, (s, count))| CellStats {
-            label,
-            voxel_count: *count,
-            volume: *count as f64 * vs[0] * vs[1] * vs[2],
-            barycenter: s.map(|x| x / *count as f64),
-            layer: 0,
-            at_margin: false,
-            components: 1,
-        })
-        .collect();
-    let mut corners: BTreeMap<[u32; 4], ([f64; 3], u32)> = BTreeMap::new();
-    for k in 0..nz - 1 {
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let mut ls: Vec<u32> = (0..8)
-                    .map(|o| volume.label(i + (o & 1), j + ((o >> 1) & 1), k + (o >> 2)))
-                    .collect();
-                ls.sort_unstable();
-                ls.dedup();
-                if ls.len() != 4 {
-                    continue;
-                }
-                let e = corners
-                    .entry([ls[0], ls[1], ls[2], ls[3]])
-                    .or_insert(([0.0; 3], 0));
-                let x = volume.position(i, j, k);
-                for a in 0..3 {
-                    e.0[a] += x[a] + 0.5 * vs[a];
-                }
-                e.1 += 1;
-            }
-        }
-    }
-    let corners = corners
-        .into_iter()
-        .map(|(labels, (s, cubes))| Corner {
-            labels,
-            position: s.map(|x| x / cubes as f64),
-            cubes,
-        })
-        .collect();
-    (cells, corners)
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+    Tissue { volume, adjacency }
 }
 
 /// Label pairs of a set of 4-tuples.
