@@ -26,7 +26,7 @@ use super::mask::TissueMask;
 use crate::analysis::Corner;
 use crate::complex::{IncidenceComplex, cell_complex};
 use crate::geometry::vec::{
-    Vec3, add, centroid, distance, dot, normalize, scale, sub, tetra_circumcenter,
+    Vec3, add, centroid, distance, dot, norm, normalize, scale, sub, tetra_circumcenter,
     tetra_signed_volume, triangle_cross,
 };
 use crate::image::LabelVolume;
@@ -75,6 +75,9 @@ pub struct DualComplex {
     pub vertex_cells: Vec<[u32; 4]>,
     /// The exterior (background) label.
     pub exterior: u32,
+    /// Dual vertices left at their computed position although they match an image corner,
+    /// because the corner would flatten one of their interfaces.
+    pub released_corners: usize,
 }
 
 impl DualComplex {
@@ -228,15 +231,18 @@ pub fn dualize(
             l
         })
         .collect();
+    let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
+    let mut released_corners = 0;
     if options.cell_corner_constraint {
-        apply_corner_constraint(
+        let free = positions.clone();
+        let moved = apply_corner_constraint(
             &mut positions,
             &vertex_cells,
             corners,
             options.boundary_shrink,
         );
+        released_corners = release_degenerate_corners(&mut positions, &free, &moved, &faces);
     }
-    let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
     let cell_count = complex.positions.len() + 1;
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cell_count];
@@ -256,6 +262,7 @@ pub fn dualize(
         face_cells,
         vertex_cells,
         exterior: exterior_label,
+        released_corners,
     })
 }
 
@@ -263,12 +270,14 @@ pub fn dualize(
 /// 4-tuples of one ambiguous (5+ label) cube share one position: when several dual vertices
 /// target the same position, each stops at corner + `shrink`·(own − corner) so that they
 /// stay distinct.
+/// Returns which vertices were moved.
 fn apply_corner_constraint(
     positions: &mut [Vec3],
     vertex_cells: &[[u32; 4]],
     corners: &[Corner],
     shrink: f64,
-) {
+) -> Vec<bool> {
+    let mut moved = vec![false; positions.len()];
     let image: HashMap<[u32; 4], Vec3> = corners.iter().map(|c| (c.labels, c.position)).collect();
     let mut targets: HashMap<[u64; 3], Vec<usize>> = HashMap::new();
     for (v, key) in vertex_cells.iter().enumerate() {
@@ -279,11 +288,61 @@ fn apply_corner_constraint(
     for (bits, group) in targets {
         let corner = bits.map(f64::from_bits);
         for v in &group {
+            moved[*v] = true;
             positions[*v] = if group.len() == 1 {
                 corner
             } else {
                 add(corner, scale(sub(positions[*v], corner), shrink))
             };
+        }
+    }
+    moved
+}
+
+/// Whether the star triangulation of the polygon `cycle` has a (nearly) zero-area triangle:
+/// 2·area ≤ 1e-10·(longest edge)², safely above the mesh invariant's 1e-12.
+pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32]) -> bool {
+    let centre = centroid(cycle.iter().map(|&v| positions[v as usize]));
+    (0..cycle.len()).any(|k| {
+        let (a, b) = (
+            positions[cycle[k] as usize],
+            positions[cycle[(k + 1) % cycle.len()] as usize],
+        );
+        let longest = [distance(centre, a), distance(a, b), distance(b, centre)]
+            .into_iter()
+            .fold(0.0, f64::max);
+        norm(triangle_cross(centre, a, b)) <= 1e-10 * longest * longest
+    })
+}
+
+/// The corner constraint can flatten an interface (e.g. two cells touching along a voxel
+/// line only: its dual vertices land on collinear image corners). The constrained vertices
+/// of such interfaces go back to their unconstrained positions, until no interface is
+/// degenerate. Returns the number of vertices released.
+fn release_degenerate_corners(
+    positions: &mut [Vec3],
+    free: &[Vec3],
+    moved: &[bool],
+    faces: &[Vec<u32>],
+) -> usize {
+    let mut released = vec![false; positions.len()];
+    loop {
+        let mut changed = false;
+        for cycle in faces {
+            if !star_is_degenerate(positions, cycle) {
+                continue;
+            }
+            for &v in cycle {
+                let v = v as usize;
+                if moved[v] && !released[v] {
+                    released[v] = true;
+                    positions[v] = free[v];
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return released.iter().filter(|&&r| r).count();
         }
     }
 }

@@ -80,8 +80,9 @@ fn check_triangles(mesh: &TissueMesh) -> Result<()> {
             return Err(Error::new(
                 ErrorKind::Algorithm,
                 format!(
-                    "triangle {i} {t:?} of cells {:?} is degenerate",
-                    mesh.triangle_cells[i]
+                    "triangle {i} {t:?} of cells {:?} is degenerate: {:?}",
+                    mesh.triangle_cells[i],
+                    [a, b, c]
                 ),
             ));
         }
