@@ -181,29 +181,36 @@ impl Carver<'_> {
     }
 }
 
+impl<'a> Carver<'a> {
+    fn new(complex: &'a AdjacencyComplex) -> Result<Self> {
+        if complex.labels.len() != complex.positions.len() {
+            return Err(Error::invalid(
+                "adjacency complex labels and positions differ in length",
+            ));
+        }
+        let simplicial = from_tetrahedra(&complex.tetrahedra, complex.positions.len())?;
+        let alive_count = (0..simplicial.triangles.len())
+            .map(|t| simplicial.complex.coboundary(2, t as u32).len() as u8)
+            .collect();
+        Ok(Carver {
+            alive: vec![true; simplicial.tetrahedra.len()],
+            complex: simplicial,
+            positions: &complex.positions,
+            alive_count,
+        })
+    }
+}
+
 /// Carves `complex` (the Delaunay complex of the cell barycenters) against the tissue of
-/// `volume` and the image `corners`, and drops the cells left in no tetrahedron.
+/// `volume` and the image `corners`, cleans the non-manifold boundary and drops the cells
+/// left in no tetrahedron.
 pub fn carve(
     complex: &AdjacencyComplex,
     volume: &LabelVolume,
     corners: &[Corner],
     options: &CarveOptions,
 ) -> Result<(AdjacencyComplex, CarveReport)> {
-    if complex.labels.len() != complex.positions.len() {
-        return Err(Error::invalid(
-            "adjacency complex labels and positions differ in length",
-        ));
-    }
-    let simplicial = from_tetrahedra(&complex.tetrahedra, complex.positions.len())?;
-    let alive_count = (0..simplicial.triangles.len())
-        .map(|t| simplicial.complex.coboundary(2, t as u32).len() as u8)
-        .collect();
-    let mut carver = Carver {
-        alive: vec![true; simplicial.tetrahedra.len()],
-        complex: simplicial,
-        positions: &complex.positions,
-        alive_count,
-    };
+    let mut carver = Carver::new(complex)?;
     let maximal_distance = options
         .maximal_distance
         .unwrap_or_else(|| corner_pair_distance_percentile(complex, corners, volume.background()));
@@ -216,6 +223,23 @@ pub fn carve(
     let (carved, dropped) = compact(complex, &carver);
     report.dropped_cells = dropped;
     Ok((carved, report))
+}
+
+/// Only the cleaning part of [`carve`]: removes the tetrahedra making the boundary
+/// non-manifold (edges with more than 2 boundary triangles, pinched vertices) and drops the
+/// cells left in no tetrahedron. Makes any complex (e.g. an optimized one) dualizable.
+pub fn clean_boundary(complex: &AdjacencyComplex) -> Result<(AdjacencyComplex, CarveReport)> {
+    let mut carver = Carver::new(complex)?;
+    let cleaned_tetrahedra = clean_non_manifold_boundary(&mut carver);
+    let (cleaned, dropped_cells) = compact(complex, &carver);
+    Ok((
+        cleaned,
+        CarveReport {
+            carved_tetrahedra: 0,
+            cleaned_tetrahedra,
+            dropped_cells,
+        },
+    ))
 }
 
 /// Repeats: remove every boundary triangle failing a criterion with its tetrahedron.
@@ -462,4 +486,52 @@ pub fn no_tetrahedra_error(what: &str) -> Error {
             "the adjacency complex has no tetrahedron ({what}): at least 4 non-coplanar cells are needed"
         ),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eccentricity_is_zero_for_a_regular_tetrahedron_and_near_one_for_a_sliver() {
+        let s = 1.0 / 2f64.sqrt();
+        let regular = [
+            [1.0, 0.0, -s],
+            [-1.0, 0.0, -s],
+            [0.0, 1.0, s],
+            [0.0, -1.0, s],
+        ];
+        assert!(eccentricity(regular[0], regular[1], regular[2], regular[3]).abs() < 1e-12);
+        let sliver = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.01],
+        ];
+        assert!(eccentricity(sliver[0], sliver[1], sliver[2], sliver[3]) > 0.95);
+    }
+
+    #[test]
+    fn distance_percentile_uses_cell_pairs_of_corners_only() {
+        let complex = AdjacencyComplex {
+            labels: vec![2, 3, 4, 5],
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
+            tetrahedra: vec![[0, 1, 2, 3]],
+        };
+        let corner = |labels| Corner {
+            labels,
+            position: [0.0; 3],
+            cubes: 1,
+        };
+        // Only pairs among 2, 3, 4 (5 appears with the background only).
+        let d = corner_pair_distance_percentile(&complex, &[corner([1, 2, 3, 4])], 1);
+        let expected = [1.0, 2.0, 5f64.sqrt()];
+        let rank = 0.99 * 2.0;
+        let want = expected[1] + (rank - 1.0) * (expected[2] - expected[1]);
+        assert!((d - want).abs() < 1e-12);
+        assert_eq!(
+            corner_pair_distance_percentile(&complex, &[], 1),
+            DEFAULT_MAXIMAL_DISTANCE
+        );
+    }
 }

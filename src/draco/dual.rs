@@ -26,7 +26,7 @@ use super::mask::TissueMask;
 use crate::analysis::Corner;
 use crate::complex::{IncidenceComplex, cell_complex};
 use crate::geometry::vec::{
-    Vec3, add, centroid, distance, dot, normalize, scale, sub, tetra_circumcenter,
+    Vec3, add, centroid, distance, dot, norm, normalize, scale, sub, tetra_circumcenter,
     tetra_signed_volume, triangle_cross,
 };
 use crate::image::LabelVolume;
@@ -75,6 +75,9 @@ pub struct DualComplex {
     pub vertex_cells: Vec<[u32; 4]>,
     /// The exterior (background) label.
     pub exterior: u32,
+    /// Dual vertices left at their computed position although they match an image corner,
+    /// because the corner would flatten one of their interfaces.
+    pub released_corners: usize,
 }
 
 impl DualComplex {
@@ -228,16 +231,18 @@ pub fn dualize(
             l
         })
         .collect();
-    if options.cell_corner_constraint {
-        let image: HashMap<[u32; 4], Vec3> =
-            corners.iter().map(|c| (c.labels, c.position)).collect();
-        for (p, key) in positions.iter_mut().zip(&vertex_cells) {
-            if let Some(&corner) = image.get(key) {
-                *p = corner;
-            }
-        }
-    }
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
+    let mut released_corners = 0;
+    if options.cell_corner_constraint {
+        let free = positions.clone();
+        let moved = apply_corner_constraint(
+            &mut positions,
+            &vertex_cells,
+            corners,
+            options.boundary_shrink,
+        );
+        released_corners = release_degenerate_corners(&mut positions, &free, &moved, &faces);
+    }
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
     let cell_count = complex.positions.len() + 1;
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cell_count];
@@ -257,7 +262,89 @@ pub fn dualize(
         face_cells,
         vertex_cells,
         exterior: exterior_label,
+        released_corners,
     })
+}
+
+/// Moves each dual vertex whose 4 labels are an image corner to the corner position. Several
+/// 4-tuples of one ambiguous (5+ label) cube share one position: when several dual vertices
+/// target the same position, each stops at corner + `shrink`·(own − corner) so that they
+/// stay distinct.
+/// Returns which vertices were moved.
+fn apply_corner_constraint(
+    positions: &mut [Vec3],
+    vertex_cells: &[[u32; 4]],
+    corners: &[Corner],
+    shrink: f64,
+) -> Vec<bool> {
+    let mut moved = vec![false; positions.len()];
+    let image: HashMap<[u32; 4], Vec3> = corners.iter().map(|c| (c.labels, c.position)).collect();
+    let mut targets: HashMap<[u64; 3], Vec<usize>> = HashMap::new();
+    for (v, key) in vertex_cells.iter().enumerate() {
+        if let Some(corner) = image.get(key) {
+            targets.entry(corner.map(f64::to_bits)).or_default().push(v);
+        }
+    }
+    for (bits, group) in targets {
+        let corner = bits.map(f64::from_bits);
+        for v in &group {
+            moved[*v] = true;
+            positions[*v] = if group.len() == 1 {
+                corner
+            } else {
+                add(corner, scale(sub(positions[*v], corner), shrink))
+            };
+        }
+    }
+    moved
+}
+
+/// Whether the star triangulation of the polygon `cycle` has a (nearly) zero-area triangle:
+/// 2·area ≤ 1e-10·(longest edge)², safely above the mesh invariant's 1e-12.
+pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32]) -> bool {
+    let centre = centroid(cycle.iter().map(|&v| positions[v as usize]));
+    (0..cycle.len()).any(|k| {
+        let (a, b) = (
+            positions[cycle[k] as usize],
+            positions[cycle[(k + 1) % cycle.len()] as usize],
+        );
+        let longest = [distance(centre, a), distance(a, b), distance(b, centre)]
+            .into_iter()
+            .fold(0.0, f64::max);
+        norm(triangle_cross(centre, a, b)) <= 1e-10 * longest * longest
+    })
+}
+
+/// The corner constraint can flatten an interface (e.g. two cells touching along a voxel
+/// line only: its dual vertices land on collinear image corners). The constrained vertices
+/// of such interfaces go back to their unconstrained positions, until no interface is
+/// degenerate. Returns the number of vertices released.
+fn release_degenerate_corners(
+    positions: &mut [Vec3],
+    free: &[Vec3],
+    moved: &[bool],
+    faces: &[Vec<u32>],
+) -> usize {
+    let mut released = vec![false; positions.len()];
+    loop {
+        let mut changed = false;
+        for cycle in faces {
+            if !star_is_degenerate(positions, cycle) {
+                continue;
+            }
+            for &v in cycle {
+                let v = v as usize;
+                if moved[v] && !released[v] {
+                    released[v] = true;
+                    positions[v] = free[v];
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return released.iter().filter(|&&r| r).count();
+        }
+    }
 }
 
 /// Fails when two positions coincide exactly or one is not finite.
@@ -287,4 +374,60 @@ pub fn check_distinct_positions(positions: &[Vec3]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inside(p: [Vec3; 4], x: Vec3) -> bool {
+        let v = tetra_signed_volume(p[0], p[1], p[2], p[3]);
+        (0..4).all(|i| {
+            let mut q = p;
+            q[i] = x;
+            tetra_signed_volume(q[0], q[1], q[2], q[3]) / v > 0.0
+        })
+    }
+
+    #[test]
+    fn well_shaped_tetrahedron_keeps_its_circumcenter() {
+        let p = [
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+            [-0.5, -1.0, 1.0],
+        ];
+        let c = tetra_circumcenter(p[0], p[1], p[2], p[3]).unwrap();
+        assert!(inside(p, c));
+        assert!(distance(tetra_dual_point(p, 0.1), c) < 1e-12);
+    }
+
+    #[test]
+    fn obtuse_tetrahedron_uses_the_face_opposite_the_negative_weight() {
+        // The circumcenter lies far beyond face (0, 1, 2) (opposite vertex 3, the flat apex),
+        // not beyond the face opposite vertex 0 that the reference would use.
+        let p = [
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [0.0, 4.0, 0.0],
+            [1.0, 1.0, 0.3],
+        ];
+        let c = tetra_circumcenter(p[0], p[1], p[2], p[3]).unwrap();
+        assert!(!inside(p, c));
+        let x = tetra_dual_point(p, 0.1);
+        assert!(inside(p, x), "{x:?} not inside");
+        // Circumcenter of face 012 is (2, 2, 0); shrunk 10 % towards the centroid.
+        let g = centroid(p);
+        let expected = add([2.0, 2.0, 0.0], scale(sub(g, [2.0, 2.0, 0.0]), 0.1));
+        assert!(distance(x, expected) < 1e-9, "{x:?} vs {expected:?}");
+    }
+
+    #[test]
+    fn obtuse_triangle_falls_back_to_the_long_edge_midpoint() {
+        let (a, b, c) = ([0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 0.5, 0.0]);
+        assert!(triangle_circumcenter_inside(a, b, c).is_none());
+        assert!(distance(triangle_dual_point(a, b, c, 0.0), [2.0, 0.0, 0.0]) < 1e-12);
+        let acute = triangle_circumcenter_inside(a, b, [2.0, 3.0, 0.0]).unwrap();
+        assert!((distance(acute, a) - distance(acute, [2.0, 3.0, 0.0])).abs() < 1e-12);
+    }
 }
