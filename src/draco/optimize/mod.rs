@@ -373,9 +373,14 @@ impl Pass<'_> {
         Ok(true)
     }
 
+    /// With `check_invariants`: the closed complex's incidences and closedness, and
+    /// [`crate::complex::check_tetrahedra`] on the inner tetrahedra (simplicial, manifold,
+    /// no overlap).
     fn check(&self) -> Result<()> {
         if self.options.check_invariants {
             self.mesh.check()?;
+            let positions = &self.mesh.positions[..self.mesh.ext as usize];
+            crate::complex::check_tetrahedra(&self.mesh.inner_tets(), positions)?;
         }
         Ok(())
     }

@@ -7,6 +7,7 @@
 use super::OptimizeOptions;
 use super::hash::{FxSet, tet_key};
 use super::tetmesh::{TetMesh, edges, faces, sort2, sorted4};
+use crate::complex::orient3d;
 use crate::geometry::vec::{
     Vec3, add, centroid, distance, scale, tetra_signed_volume, triangle_area,
 };
@@ -455,7 +456,47 @@ pub(crate) fn still_valid(mesh: &TetMesh, m: &Move) -> bool {
     change.iter().all(|&(e, d)| {
         let after = i64::from(mesh.edge_tet_count(e[0], e[1])) + d;
         after == 0 || after >= 3
-    })
+    }) && inner_geometry_ok(mesh, m)
+}
+
+/// Exact local non-overlap of the inner tetrahedra a move creates: each is non-flat, and
+/// across each of its faces the tetrahedron on the other side (a new one or a surviving
+/// inner one) has its apex strictly on the other side (exact `orient3d`). This guards the
+/// moves whose validity the volume test only estimates (those involving the exterior's
+/// virtual position).
+pub(crate) fn inner_geometry_ok(mesh: &TetMesh, m: &Move) -> bool {
+    let ext = mesh.ext;
+    let p = |v: u32| mesh.positions[v as usize];
+    let side = |f: [u32; 3], apex: u32| orient3d(p(f[0]), p(f[1]), p(f[2]), p(apex)).signum();
+    let removed = |id: u32| m.old.iter().any(|&(old, _)| old == id);
+    for (i, &t) in m.new.iter().enumerate() {
+        if t[3] == ext {
+            continue;
+        }
+        for (k, f) in faces(t).into_iter().enumerate() {
+            let here = side(f, t[k]);
+            if here == 0.0 {
+                return false;
+            }
+            let other_new = m
+                .new
+                .iter()
+                .enumerate()
+                .filter(|&(j, u)| j != i && f.iter().all(|v| u.contains(v)))
+                .map(|(_, u)| *u);
+            let other_old = mesh
+                .tets_on_triangle(f)
+                .filter(|&id| !removed(id))
+                .map(|id| mesh.tet(id));
+            for u in other_new.chain(other_old) {
+                let apex = u.into_iter().find(|v| !f.contains(v)).expect("apex");
+                if apex != ext && side(f, apex) == here {
+                    return false;
+                }
+            }
+        }
+    }
+    true
 }
 
 /// Edges of the tetrahedra a move creates (the edge pass skips them afterwards).

@@ -28,6 +28,8 @@ fn apply(mesh: &mut TetMesh, m: &moves::Move) {
         mesh.add_tet(t).unwrap();
     }
     mesh.check().unwrap();
+    let positions = &mesh.positions[..mesh.ext as usize];
+    crate::complex::check_tetrahedra(&mesh.inner_tets(), positions).unwrap();
 }
 
 #[test]

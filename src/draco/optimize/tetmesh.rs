@@ -210,6 +210,14 @@ impl TetMesh {
             .unwrap_or(0)
     }
 
+    /// Ids of the tetrahedra on a sorted triangle (none, one or two).
+    pub fn tets_on_triangle(&self, f: [u32; 3]) -> impl Iterator<Item = u32> + '_ {
+        self.triangle_tets
+            .get(&triangle_key(f))
+            .into_iter()
+            .flat_map(|s| s.iter().copied().filter(|&id| id != NO_TET))
+    }
+
     /// Whether cells `a` and `b` are adjacent in the complex.
     pub fn has_edge(&self, a: u32, b: u32) -> bool {
         self.edge_tet_count(a, b) > 0
