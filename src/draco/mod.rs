@@ -18,4 +18,5 @@ pub struct AdjacencyComplex {
     pub tetrahedra: Vec<[u32; 4]>,
 }
 
+pub mod layers;
 pub mod optimize;
