@@ -18,6 +18,7 @@ mod moves;
 mod tests;
 mod tetmesh;
 
+use crate::analysis::Corner;
 use crate::draco::AdjacencyComplex;
 use crate::progress::Progress;
 use crate::rng::Rng;
@@ -143,6 +144,20 @@ pub struct OptimizeReport {
     pub matched_corners: (usize, usize),
     /// Number of image 4-tuples whose labels are all in the complex.
     pub corners: usize,
+}
+
+/// Optimizes `complex` against the image corners (the analysis records; `background` is
+/// the image's background label, standing for the exterior). See
+/// [`optimize_with_corners`].
+pub fn optimize_corners(
+    complex: &AdjacencyComplex,
+    corners: &[Corner],
+    background: u32,
+    options: &OptimizeOptions,
+    progress: &Progress,
+) -> Result<AdjacencyComplex> {
+    let tuples: Vec<[u32; 4]> = corners.iter().map(|c| c.labels).collect();
+    optimize_with_corners(complex, &tuples, background, options, progress).map(|(c, _)| c)
 }
 
 /// Optimizes `complex` against the image corner 4-tuples `corners` (cell labels, the
