@@ -78,13 +78,48 @@ fn tet_shape(p: [Vec3; 4]) -> (f64, f64, f64) {
 }
 
 /// Summary of a set of tetrahedra for ΔE and the flippability test.
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct SetFigures {
     volume: f64,
     smallest_volume: f64,
-    mean_longest: f64,
+    longest_sum: f64,
+    count: usize,
     max_eccentricity: f64,
     image_matches: f64,
+}
+
+impl SetFigures {
+    const EMPTY: SetFigures = SetFigures {
+        volume: 0.0,
+        smallest_volume: f64::INFINITY,
+        longest_sum: 0.0,
+        count: 0,
+        max_eccentricity: 0.0,
+        image_matches: 0.0,
+    };
+
+    fn merge(self, o: SetFigures) -> SetFigures {
+        SetFigures {
+            volume: self.volume + o.volume,
+            smallest_volume: self.smallest_volume.min(o.smallest_volume),
+            longest_sum: self.longest_sum + o.longest_sum,
+            count: self.count + o.count,
+            max_eccentricity: self.max_eccentricity.max(o.max_eccentricity),
+            image_matches: self.image_matches + o.image_matches,
+        }
+    }
+
+    fn mean_longest(&self) -> f64 {
+        self.longest_sum / self.count.max(1) as f64
+    }
+
+    /// ω_image·ΔI + ω_geometry·ΔG from `old` to `self`, with `bias` added to ΔI.
+    fn delta_from(&self, old: &SetFigures, bias: f64, options: &OptimizeOptions) -> f64 {
+        options.omega_image * (old.image_matches - self.image_matches + bias)
+            + options.omega_geometry
+                * ((self.mean_longest() - old.mean_longest())
+                    + 10.0 * (self.max_eccentricity - old.max_eccentricity))
+    }
 }
 
 fn set_figures(
@@ -92,21 +127,22 @@ fn set_figures(
     position: &impl Fn(u32) -> Vec3,
     corners: &FxSet<u128>,
 ) -> SetFigures {
-    let mut f = SetFigures {
-        smallest_volume: f64::INFINITY,
-        ..Default::default()
-    };
+    let mut f = SetFigures::EMPTY;
     for &t in tets {
         let (v, l, e) = tet_shape(t.map(position));
-        f.volume += v;
-        f.smallest_volume = f.smallest_volume.min(v);
-        f.mean_longest += l;
-        f.max_eccentricity = f.max_eccentricity.max(e);
-        if corners.contains(&tet_key(t)) {
-            f.image_matches += 1.0;
-        }
+        f = f.merge(SetFigures {
+            volume: v,
+            smallest_volume: v,
+            longest_sum: l,
+            count: 1,
+            max_eccentricity: e,
+            image_matches: if corners.contains(&tet_key(t)) {
+                1.0
+            } else {
+                0.0
+            },
+        });
     }
-    f.mean_longest /= tets.len().max(1) as f64;
     f
 }
 
@@ -311,8 +347,11 @@ pub(crate) fn evaluate_edge_removal(
             &fans
         }
     };
-    let mut best: Option<Move> = None;
-    for triangulation in triangulations {
+    // Figures of the two tetrahedra (a, t), (b, t) of each ring triangle t, cached by
+    // its sorted ring indices: every triangulation is a sum of them.
+    let mut cache: Vec<Option<SetFigures>> = vec![None; n * n * n];
+    let mut best: Option<(f64, f64, usize, Vec<[u32; 2]>)> = None;
+    for (which, triangulation) in triangulations.iter().enumerate() {
         let created: Vec<[u32; 2]> = diagonals(triangulation, n)
             .into_iter()
             .map(|[i, j]| sort2(ring[i], ring[j]))
@@ -323,36 +362,43 @@ pub(crate) fn evaluate_edge_removal(
         if n == 3 && mesh.has_triangle(sorted3([ring[0], ring[1], ring[2]])) {
             continue;
         }
-        let mut new = Vec::with_capacity(2 * triangulation.len());
+        let mut fig = SetFigures::EMPTY;
         for t in triangulation {
-            for apex in e {
-                new.push(sorted4([ring[t[0]], ring[t[1]], ring[t[2]], apex]));
-            }
+            let mut k = *t;
+            k.sort_unstable();
+            let slot = &mut cache[(k[0] * n + k[1]) * n + k[2]];
+            let part = *slot.get_or_insert_with(|| {
+                let tets = e.map(|apex| sorted4([ring[k[0]], ring[k[1]], ring[k[2]], apex]));
+                set_figures(&tets, &position, ctx.corners)
+            });
+            fig = fig.merge(part);
         }
-        let fig = set_figures(&new, &position, ctx.corners);
         if !volumes_match(&old, &fig, options.volume_tolerance) {
             continue;
         }
-        let delta_local = options.omega_image * (old.image_matches - fig.image_matches)
-            + options.omega_geometry
-                * ((fig.mean_longest - old.mean_longest)
-                    + 10.0 * (fig.max_eccentricity - old.max_eccentricity));
-        let removed = vec![e];
+        let delta_local = fig.delta_from(&old, 0.0, options);
         let delta_energy =
-            delta_local + options.omega_adjacency * prior_delta(mesh, options, &removed, &created);
-        if best.as_ref().is_none_or(|b| delta_energy < b.delta_energy) {
-            best = Some(Move {
-                kind: MoveKind::EdgeRemoval(e),
-                old: ids.iter().copied().zip(old_tets.iter().copied()).collect(),
-                new,
-                removed_edges: removed,
-                created_edges: created,
-                delta_local,
-                delta_energy,
-            });
+            delta_local + options.omega_adjacency * prior_delta(mesh, options, &[e], &created);
+        if best.as_ref().is_none_or(|b| delta_energy < b.0) {
+            best = Some((delta_energy, delta_local, which, created));
         }
     }
-    best
+    let (delta_energy, delta_local, which, created) = best?;
+    let mut new = Vec::with_capacity(2 * triangulations[which].len());
+    for t in &triangulations[which] {
+        for apex in e {
+            new.push(sorted4([ring[t[0]], ring[t[1]], ring[t[2]], apex]));
+        }
+    }
+    Some(Move {
+        kind: MoveKind::EdgeRemoval(e),
+        old: ids.iter().copied().zip(old_tets.iter().copied()).collect(),
+        new,
+        removed_edges: vec![e],
+        created_edges: created,
+        delta_local,
+        delta_energy,
+    })
 }
 
 /// Evaluates the 2→3 flip of triangle `f` (apexes d, e → tetrahedra (a,b,d,e),
@@ -396,10 +442,7 @@ pub(crate) fn evaluate_triangle_flip(
     if e != ext && !volumes_match(&old, &fig, options.volume_tolerance) {
         return None;
     }
-    let delta_local = options.omega_image * (old.image_matches - fig.image_matches + 1.0)
-        + options.omega_geometry
-            * ((fig.mean_longest - old.mean_longest)
-                + 10.0 * (fig.max_eccentricity - old.max_eccentricity));
+    let delta_local = fig.delta_from(&old, 1.0, options);
     let created = vec![[d, e]];
     let delta_energy =
         delta_local + options.omega_adjacency * prior_delta(mesh, options, &[], &created);
