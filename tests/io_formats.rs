@@ -259,18 +259,51 @@ fn vtu_read_back_independently() {
         for (e, p) in epidermis.iter().zip(&mesh.triangle_cells) {
             assert_eq!(*e == 1, p[1] == EXTERIOR);
         }
-        // User values: per cell in field data, per triangle side in cell data.
-        let field = vtu_array(&xml, "cell_pressure").1;
+        // User values (base64 binary): per cell in field data, per triangle side in cell data.
+        let (tag, field) = vtu_array(&xml, "cell_pressure");
+        assert_eq!(attribute(tag, "format"), "binary");
+        let field = decode_f64_block(&field.concat());
         assert_eq!(field.len(), labels.len());
-        assert_eq!(field[0], "2.5");
-        assert!(field[1..].iter().all(|v| v == "nan"));
-        let sides = vtu_array(&xml, "pressure").1;
+        assert_eq!(field[0], 2.5);
+        assert!(field[1..].iter().all(|v| v.is_nan()));
+        let sides = decode_f64_block(&vtu_array(&xml, "pressure").1.concat());
         assert_eq!(sides.len(), 2 * mesh.triangles.len());
         for (k, v) in sides.iter().enumerate() {
             let label = mesh.triangle_cells[k / 2][k % 2];
-            assert_eq!(v == "2.5", label == first, "{name} side {k}");
+            assert_eq!(*v == 2.5, label == first, "{name} side {k}");
+            assert_eq!(v.is_nan(), label != first);
         }
     }
+}
+
+/// Decodes a VTK inline binary block: base64 of a UInt64 byte count then Float64 values.
+fn decode_f64_block(text: &str) -> Vec<f64> {
+    let value = |c: u8| -> u32 {
+        match c {
+            b'A'..=b'Z' => u32::from(c - b'A'),
+            b'a'..=b'z' => u32::from(c - b'a') + 26,
+            b'0'..=b'9' => u32::from(c - b'0') + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => panic!("bad base64 {c}"),
+        }
+    };
+    let mut bytes = Vec::new();
+    for chunk in text.as_bytes().chunks(4) {
+        let pad = chunk.iter().filter(|&&c| c == b'=').count();
+        let mut n = 0u32;
+        for &c in chunk {
+            n = (n << 6) | if c == b'=' { 0 } else { value(c) };
+        }
+        let b = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
+        bytes.extend_from_slice(&b[..3 - pad]);
+    }
+    let count = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    assert_eq!(count, bytes.len() - 8);
+    bytes[8..]
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
 }
 
 // ------------------------------------------------------------------------------- MSH

@@ -11,7 +11,10 @@
 //! - Field data: `CellLabels` (the cells, ascending), `ExteriorLabel`, and for each user
 //!   property `cell_<name>` with one value per entry of `CellLabels`.
 //!
-//! Labels are written as Int32 when they all fit, Int64 otherwise.
+//! Labels are written as Int32 when they all fit, Int64 otherwise. Every array is ASCII
+//! except the user-property arrays, which are inline base64 `binary` (a UInt64 byte count
+//! then the little-endian Float64 values, encoded together, uncompressed): VTK's ASCII
+//! parser cannot read the NaN that stands for a missing value.
 
 use crate::Result;
 use crate::io::{ply::format_f64, write_error};
@@ -48,20 +51,12 @@ pub fn write_vtu(
     s.push_str(&mesh.exterior.to_string());
     array_close(&mut s);
     for p in &user {
-        array_open(
-            &mut s,
-            "Float64",
-            &format!("cell_{}", p.name),
-            1,
-            Some(cells),
-        );
-        join(
-            &mut s,
-            topo.cell_labels
-                .iter()
-                .map(|&l| format_f64(p.value_or_nan(l))),
-        );
-        array_close(&mut s);
+        let values: Vec<f64> = topo
+            .cell_labels
+            .iter()
+            .map(|&l| p.value_or_nan(l))
+            .collect();
+        binary_f64_array(&mut s, &format!("cell_{}", p.name), 1, Some(cells), &values);
     }
     s.push_str("</FieldData>\n");
     let _ = writeln!(
@@ -115,19 +110,19 @@ pub fn write_vtu(
     );
     array_close(&mut s);
     for p in &user {
-        array_open(&mut s, "Float64", &p.name, 2, None);
-        join(
-            &mut s,
-            mesh.triangle_cells.iter().flatten().map(|&l| {
-                let v = if l == mesh.exterior {
+        let values: Vec<f64> = mesh
+            .triangle_cells
+            .iter()
+            .flatten()
+            .map(|&l| {
+                if l == mesh.exterior {
                     f64::NAN
                 } else {
                     p.value_or_nan(l)
-                };
-                format_f64(v)
-            }),
-        );
-        array_close(&mut s);
+                }
+            })
+            .collect();
+        binary_f64_array(&mut s, &p.name, 2, None, &values);
     }
     s.push_str("</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     out.write_all(s.as_bytes()).map_err(write_error)
@@ -144,6 +139,51 @@ fn array_open(s: &mut String, ty: &str, name: &str, components: usize, tuples: O
     s.push_str(" format=\"ascii\">\n");
 }
 
+/// An inline base64 `binary` Float64 array (header UInt64 byte count, uncompressed).
+fn binary_f64_array(
+    s: &mut String,
+    name: &str,
+    components: usize,
+    tuples: Option<usize>,
+    values: &[f64],
+) {
+    let _ = write!(s, "<DataArray type=\"Float64\" Name=\"{name}\"");
+    if components > 1 {
+        let _ = write!(s, " NumberOfComponents=\"{components}\"");
+    }
+    if let Some(n) = tuples {
+        let _ = write!(s, " NumberOfTuples=\"{n}\"");
+    }
+    s.push_str(" format=\"binary\">\n");
+    let mut bytes = Vec::with_capacity(8 + 8 * values.len());
+    bytes.extend_from_slice(&(8 * values.len() as u64).to_le_bytes());
+    for v in values {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    base64_encode(&bytes, s);
+    array_close(s);
+}
+
+/// Standard base64 (RFC 4648, with padding) of `bytes`, appended to `out`.
+pub(crate) fn base64_encode(bytes: &[u8], out: &mut String) {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(char::from(ALPHABET[((n >> (18 - 6 * k)) & 63) as usize]));
+            } else {
+                out.push('=');
+            }
+        }
+    }
+}
+
 fn array_close(s: &mut String) {
     s.push_str("\n</DataArray>\n");
 }
@@ -155,5 +195,27 @@ fn join(s: &mut String, items: impl Iterator<Item = String>) {
             s.push(if i % 12 == 0 { '\n' } else { ' ' });
         }
         s.push_str(&item);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::base64_encode;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (input, want) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            let mut s = String::new();
+            base64_encode(input.as_bytes(), &mut s);
+            assert_eq!(s, want);
+        }
     }
 }
