@@ -10,7 +10,8 @@
 //!   them separately.
 //! - Each cell must enclose a positive volume (outward orientation).
 //! - Degenerate triangles: twice the area ≤ [`ZERO_AREA_TOLERANCE`] × (longest edge)².
-//! - Duplicate vertices: two vertices with bit-identical positions.
+//! - Duplicate vertices: two vertices with bit-identical positions; duplicate triangles: two
+//!   triangles on the same three vertices (a wall listed twice).
 
 use crate::geometry::vec::{dot, norm, sub, triangle_cross};
 use crate::mesh::TissueMesh;
@@ -34,6 +35,7 @@ pub fn check(mesh: &TissueMesh) -> Result<()> {
     check_labels(mesh)?;
     check_triangle_areas(mesh)?;
     check_duplicate_vertices(mesh)?;
+    check_duplicate_triangles(mesh)?;
     check_closed_and_oriented(mesh)?;
     check_outward(mesh)
 }
@@ -115,6 +117,27 @@ fn check_duplicate_vertices(mesh: &TissueMesh) -> Result<()> {
         return Err(violation(format!(
             "vertices {a} and {b} are at the same position {:?}",
             mesh.vertices[a as usize]
+        )));
+    }
+    Ok(())
+}
+
+fn check_duplicate_triangles(mesh: &TissueMesh) -> Result<()> {
+    let mut keyed: Vec<([u32; 3], u32)> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let mut key = *tri;
+            key.sort_unstable();
+            (key, t as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    if let Some(w) = keyed.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(violation(format!(
+            "triangles {} and {} use the same vertices {:?}",
+            w[0].1, w[1].1, w[0].0
         )));
     }
     Ok(())
@@ -336,6 +359,17 @@ mod tests {
         let mut m = tetra();
         m.triangles[0][2] = 7;
         assert!(message(&m).contains("triangle 0 uses vertex 7"));
+    }
+
+    #[test]
+    fn duplicate_triangle_is_reported() {
+        // Cell 5 gets one face twice, with both orientations: closed and consistent
+        // edge-wise, but a wall listed twice.
+        let mut m = tetra();
+        m.triangles.push([0, 1, 2]);
+        m.triangles.push([0, 2, 1]);
+        m.triangle_cells.extend([[5, 1]; 2]);
+        assert!(message(&m).contains("use the same vertices [0, 1, 2]"));
     }
 
     #[test]
