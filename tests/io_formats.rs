@@ -314,8 +314,10 @@ struct Msh {
     names: HashMap<(u32, u32), String>,
     /// (dim, entity tag) → physical tags.
     entity_physicals: HashMap<(u32, u32), Vec<u32>>,
-    /// volume tag → bounding surfaces (signed).
-    volume_bounds: HashMap<u32, Vec<i64>>,
+    /// (dim, tag) → bounding entities (signed).
+    bounds: HashMap<(u32, u32), Vec<i64>>,
+    /// point entity tag → position.
+    points: HashMap<u32, [f64; 3]>,
     nodes: HashMap<u32, [f64; 3]>,
     /// (dim, entity tag, element type) blocks of node-tag lists.
     elements: Vec<(u32, u32, u32, Vec<Vec<u32>>)>,
@@ -351,7 +353,12 @@ fn read_msh(text: &str) -> Msh {
             }
             "$Entities" => {
                 let c = nums(next());
-                assert_eq!(c[0], 0.0);
+                for _ in 0..c[0] as usize {
+                    let v = nums(next());
+                    let np = v[4] as usize;
+                    assert_eq!(v.len(), 5 + np);
+                    msh.points.insert(v[0] as u32, [v[1], v[2], v[3]]);
+                }
                 for (dim, count) in [(1u32, c[1]), (2, c[2]), (3, c[3])] {
                     for _ in 0..count as usize {
                         let v = nums(next());
@@ -363,9 +370,7 @@ fn read_msh(text: &str) -> Msh {
                             v[9 + np..9 + np + nb].iter().map(|&x| x as i64).collect();
                         assert_eq!(v.len(), 9 + np + nb);
                         msh.entity_physicals.insert((dim, tag), phys);
-                        if dim == 3 {
-                            msh.volume_bounds.insert(tag, bounds);
-                        }
+                        msh.bounds.insert((dim, tag), bounds);
                     }
                 }
                 assert_eq!(next(), "$EndEntities");
@@ -484,12 +489,12 @@ fn msh_read_back_independently() {
         }
         // Volumes: bounded by exactly the walls of their cell, signed by orientation.
         let cells = cell_labels(&mesh);
-        assert_eq!(msh.volume_bounds.len(), cells.len());
+        assert_eq!(msh.bounds.keys().filter(|k| k.0 == 3).count(), cells.len());
         let surface_name = |s: i64| {
             msh.names[&(2, msh.entity_physicals[&(2, s.unsigned_abs() as u32)][0])].clone()
         };
         for (i, label) in cells.iter().enumerate() {
-            let bounds = &msh.volume_bounds[&(i as u32 + 1)];
+            let bounds = &msh.bounds[&(3, i as u32 + 1)];
             let mut names: Vec<(String, bool)> =
                 bounds.iter().map(|&s| (surface_name(s), s > 0)).collect();
             names.sort();
@@ -508,6 +513,66 @@ fn msh_read_back_independently() {
             assert_eq!(names, want, "{name} cell {label}");
         }
         assert_eq!(msh.element_count, mesh.triangles.len() + expected.len());
+        check_brep(&msh, name);
+    }
+}
+
+/// The B-rep: each curve bounded by the points at its ends; each surface bounded by
+/// exactly the curves whose line elements form its border, with the orientation signs.
+fn check_brep(msh: &Msh, name: &str) {
+    let mut curve_edges: HashMap<u32, Vec<[u32; 2]>> = HashMap::new();
+    let mut surface_tris: HashMap<u32, Vec<[u32; 3]>> = HashMap::new();
+    for (dim, tag, _, block) in &msh.elements {
+        match dim {
+            1 => curve_edges
+                .entry(*tag)
+                .or_default()
+                .extend(block.iter().map(|e| [e[0], e[1]])),
+            2 => surface_tris
+                .entry(*tag)
+                .or_default()
+                .extend(block.iter().map(|e| [e[0], e[1], e[2]])),
+            _ => {}
+        }
+    }
+    for (tag, edges) in &curve_edges {
+        let bounds = &msh.bounds[&(1, *tag)];
+        assert_eq!(bounds.len(), 2);
+        let (begin, end) = (bounds[0], -bounds[1]);
+        assert!(
+            begin > 0 && end > 0,
+            "{name}: curve {tag} bounds {bounds:?}"
+        );
+        let first = msh.nodes[&edges[0][0]];
+        let last = msh.nodes[&edges[edges.len() - 1][1]];
+        assert_eq!(msh.points[&(begin as u32)], first);
+        assert_eq!(msh.points[&(end as u32)], last);
+    }
+    for (tag, tris) in &surface_tris {
+        // Border edges (directed as the triangles traverse them) of the surface.
+        let mut count: HashMap<[u32; 2], usize> = HashMap::new();
+        for t in tris {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+            }
+        }
+        let mut border: BTreeSet<[u32; 2]> = BTreeSet::new();
+        for t in tris {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if count[&[a.min(b), a.max(b)]] == 1 {
+                    border.insert([a, b]);
+                }
+            }
+        }
+        let mut from_curves: BTreeSet<[u32; 2]> = BTreeSet::new();
+        for &c in &msh.bounds[&(2, *tag)] {
+            for &[a, b] in &curve_edges[&(c.unsigned_abs() as u32)] {
+                from_curves.insert(if c > 0 { [a, b] } else { [b, a] });
+            }
+        }
+        assert_eq!(from_curves, border, "{name}: surface {tag}");
     }
 }
 

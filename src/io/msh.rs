@@ -14,10 +14,17 @@
 //!   without a physical group, so that the file describes a surface mesh (dolfinx sees a
 //!   topological dimension of 2) while Gmsh keeps the cell → wall topology.
 //!
-//! No point entities; surfaces and curves list no bounding entities (allowed for discrete
-//! entities). Each node is written once, in the block of the first junction line through
-//! it, otherwise of the first wall containing it; node tag = vertex index + 1. Vertices used
-//! by no triangle are not written.
+//! The entities form a boundary representation: one point entity per end of a junction
+//! line (no physical group, no element), each curve bounded by its begin and end points
+//! (`begin -end`; a closed line begins and ends at its first vertex), each surface bounded
+//! by the junction lines along its border (signed: positive when the line runs along the
+//! border counter-clockwise about the surface normal). Each node is written once, in the
+//! block of the lowest-dimensional entity it lies on (point, then the first junction line
+//! through it, then the first wall containing it); node tag = vertex index + 1. Vertices
+//! used by no triangle are not written.
+//!
+//! With this B-rep, Gmsh can tetrahedralize the cells: `gmsh.open(file);
+//! gmsh.model.mesh.createGeometry(); gmsh.model.mesh.generate(3)`.
 
 use crate::Result;
 use crate::io::write_error;
@@ -112,20 +119,39 @@ pub fn write_msh(mesh: &TissueMesh, out: &mut dyn Write) -> Result<()> {
     s.push_str("$EndPhysicalNames\n");
 
     s.push_str("$Entities\n");
+    let brep = Brep::new(mesh, &topo, &lines);
     let _ = writeln!(
         s,
-        "0 {} {} {}",
+        "{} {} {} {}",
+        brep.points.len(),
         lines.len(),
         topo.walls.len(),
         topo.cell_labels.len()
     );
+    for (k, &v) in brep.points.iter().enumerate() {
+        let p = mesh.vertices[v as usize];
+        let _ = writeln!(s, "{} {:?} {:?} {:?} 0", k + 1, p[0], p[1], p[2]);
+    }
     for i in 0..lines.len() {
         let b = bbox(mesh, lines.vertices.row(i).iter().copied());
-        let _ = writeln!(s, "{} {b} 1 {} 0", i + 1, i + 1);
+        let (begin, end) = brep.line_points[i];
+        let _ = writeln!(s, "{} {b} 1 {} 2 {begin} -{end}", i + 1, i + 1);
     }
     for (w, triangles) in topo.wall_triangles.rows().enumerate() {
         let vs = triangles.iter().flat_map(|&t| mesh.triangles[t as usize]);
-        let _ = writeln!(s, "{} {} 1 {} 0", w + 1, bbox(mesh, vs), w + 1);
+        let curves = &brep.wall_curves[w];
+        let _ = write!(
+            s,
+            "{} {} 1 {} {}",
+            w + 1,
+            bbox(mesh, vs),
+            w + 1,
+            curves.len()
+        );
+        for c in curves {
+            let _ = write!(s, " {c}");
+        }
+        s.push('\n');
     }
     for (i, triangles) in topo.cell_triangles.rows().enumerate() {
         let label = topo.cell_labels[i];
@@ -154,9 +180,79 @@ pub fn write_msh(mesh: &TissueMesh, out: &mut dyn Write) -> Result<()> {
     out.write_all(s.as_bytes()).map_err(write_error)?;
     s.clear();
 
-    write_nodes(mesh, &topo, &lines, &mut s);
+    write_nodes(mesh, &topo, &lines, &brep, &mut s);
     write_elements(mesh, &topo, &lines, &mut s);
     out.write_all(s.as_bytes()).map_err(write_error)
+}
+
+/// The boundary-representation part of the entities (see the module documentation).
+struct Brep {
+    /// Vertices that are point entities (tag = index + 1), ascending.
+    points: Vec<u32>,
+    /// Begin and end point tags of each junction line.
+    line_points: Vec<(u32, u32)>,
+    /// Signed curve tags bounding each wall.
+    wall_curves: Vec<Vec<i64>>,
+}
+
+impl Brep {
+    fn new(mesh: &TissueMesh, topo: &Topology, lines: &crate::mesh::JunctionLines) -> Brep {
+        let mut points: Vec<u32> = (0..lines.len())
+            .flat_map(|i| {
+                let row = lines.vertices.row(i);
+                [row[0], row[row.len() - 1]]
+            })
+            .collect();
+        points.sort_unstable();
+        points.dedup();
+        let tag = |v: u32| points.binary_search(&v).map_or(0, |k| k as u32 + 1);
+        let line_points = (0..lines.len())
+            .map(|i| {
+                let row = lines.vertices.row(i);
+                (tag(row[0]), tag(row[row.len() - 1]))
+            })
+            .collect();
+        // Edge → (line, position in the line).
+        let mut edge_line = vec![(u32::MAX, 0u32); topo.edges.len()];
+        for i in 0..lines.len() {
+            for (k, &e) in lines.edges.row(i).iter().enumerate() {
+                edge_line[e as usize] = (i as u32, k as u32);
+            }
+        }
+        let mut wall_curves = Vec::with_capacity(topo.walls.len());
+        let mut edges: Vec<(u32, u32)> = Vec::new();
+        for (w, triangles) in topo.wall_triangles.rows().enumerate() {
+            edges.clear();
+            for &t in triangles {
+                for e in topo.triangle_edges[t as usize] {
+                    edges.push((e, t));
+                }
+            }
+            edges.sort_unstable();
+            let mut curves: Vec<i64> = Vec::new();
+            for group in edges.chunk_by(|x, y| x.0 == y.0) {
+                let [(e, t)] = group else { continue };
+                let (line, k) = edge_line[*e as usize];
+                if line == u32::MAX {
+                    continue;
+                }
+                let row = lines.vertices.row(line as usize);
+                let (u, v) = (row[k as usize], row[k as usize + 1]);
+                let tri = mesh.triangle_outward_from(*t as usize, topo.walls[w][0]);
+                let along = (0..3).any(|j| tri[j] == u && tri[(j + 1) % 3] == v);
+                let curve = i64::from(line) + 1;
+                curves.push(if along { curve } else { -curve });
+            }
+            curves.sort_unstable_by_key(|c| (c.abs(), *c));
+            curves.dedup();
+            wall_curves.push(curves);
+        }
+        Brep {
+            points,
+            line_points,
+            wall_curves,
+        }
+    }
 }
 
 /// Entity of each vertex: `(dim, tag)`, or `None` for an unused vertex.
@@ -164,8 +260,12 @@ fn node_entities(
     mesh: &TissueMesh,
     topo: &Topology,
     lines: &crate::mesh::JunctionLines,
+    brep: &Brep,
 ) -> Vec<Option<(u8, u32)>> {
     let mut entity = vec![None; mesh.vertices.len()];
+    for (k, &v) in brep.points.iter().enumerate() {
+        entity[v as usize] = Some((0u8, k as u32 + 1));
+    }
     for i in 0..lines.len() {
         for &v in lines.vertices.row(i) {
             entity[v as usize].get_or_insert((1u8, i as u32 + 1));
@@ -185,9 +285,10 @@ fn write_nodes(
     mesh: &TissueMesh,
     topo: &Topology,
     lines: &crate::mesh::JunctionLines,
+    brep: &Brep,
     s: &mut String,
 ) {
-    let entity = node_entities(mesh, topo, lines);
+    let entity = node_entities(mesh, topo, lines, brep);
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32)
         .filter(|&v| entity[v as usize].is_some())
         .collect();
