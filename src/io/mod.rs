@@ -125,6 +125,19 @@ pub fn write_to(
     }
 }
 
+/// Reads a mesh file. Only PLY can be read ([`ply::read_ply`]); the other formats give
+/// [`ErrorKind::InvalidArgument`].
+pub fn read(path: &Path) -> Result<TissueMesh> {
+    match Format::from_path(path)? {
+        Format::Ply => ply::read_ply(path),
+        other => Err(Error::invalid(format!(
+            "{}: reading .{} files is not supported (only .ply)",
+            path.display(),
+            other.extension()
+        ))),
+    }
+}
+
 /// Sizes and index ranges: what the writers rely on to not panic.
 fn validate_for_writing(mesh: &TissueMesh) -> Result<()> {
     if mesh.triangles.len() != mesh.triangle_cells.len() {
@@ -180,6 +193,51 @@ mod tests {
             let e = Format::from_path(Path::new(bad)).unwrap_err();
             assert_eq!(e.kind, ErrorKind::InvalidArgument);
         }
+    }
+
+    #[test]
+    fn empty_mesh_writes_in_every_format() {
+        for format in [Format::Ply, Format::Vtu, Format::Msh, Format::Obj] {
+            let mut out = Vec::new();
+            write_to(
+                &TissueMesh::default(),
+                &mut out,
+                format,
+                &WriteOptions::default(),
+            )
+            .unwrap();
+            assert!(!out.is_empty());
+        }
+        let mut out = Vec::new();
+        write_to(
+            &TissueMesh::default(),
+            &mut out,
+            Format::Ply,
+            &WriteOptions::default(),
+        )
+        .unwrap();
+        let (mesh, _) = ply::parse_ply(&out).unwrap();
+        assert_eq!(
+            mesh,
+            TissueMesh {
+                exterior: 0,
+                ..TissueMesh::default()
+            }
+        );
+    }
+
+    #[test]
+    fn read_dispatches_on_the_extension() {
+        let dir = std::env::temp_dir().join(format!("dracostem_io_read_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.ply");
+        write(&two_cubes(), &path, Format::Ply).unwrap();
+        assert_eq!(read(&path).unwrap(), two_cubes());
+        let e = read(&dir.join("m.vtu")).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        let e = read(&dir.join("missing.ply")).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::FileNotFound);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

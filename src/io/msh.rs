@@ -24,7 +24,9 @@
 //! used by no triangle are not written.
 //!
 //! With this B-rep, Gmsh can tetrahedralize the cells: `gmsh.open(file);
-//! gmsh.model.mesh.createGeometry(); gmsh.model.mesh.generate(3)`.
+//! gmsh.model.mesh.createGeometry(); gmsh.model.mesh.generate(3)` (checked with Gmsh 4.15
+//! on block meshes; `createGeometry` re-parametrizes the walls, which can fail on strongly
+//! non-planar walls).
 
 use crate::Result;
 use crate::io::write_error;
