@@ -9,6 +9,8 @@
 //!   two components touching along an edge) pass [`check`]; [`non_manifold_cells`] lists
 //!   them separately.
 //! - Each cell must enclose a positive volume (outward orientation).
+//! - The sorts run in parallel (rayon); their keys are unique, so the result does not
+//!   depend on the thread count.
 //! - Degenerate triangles: twice the area ≤ [`ZERO_AREA_TOLERANCE`] × (longest edge)².
 //! - Duplicate vertices: two vertices with bit-identical positions; duplicate triangles: two
 //!   triangles on the same three vertices (a wall listed twice).
@@ -16,6 +18,7 @@
 use crate::geometry::vec::{dot, norm, sub, triangle_cross};
 use crate::mesh::TissueMesh;
 use crate::{Error, ErrorKind, Result};
+use rayon::slice::ParallelSliceMut;
 
 /// Relative tolerance of the zero-area test: a triangle is degenerate when
 /// `|(b − a) × (c − a)| ≤ ZERO_AREA_TOLERANCE · ℓ_max²`.
@@ -111,7 +114,7 @@ fn check_triangle_areas(mesh: &TissueMesh) -> Result<()> {
 fn check_duplicate_vertices(mesh: &TissueMesh) -> Result<()> {
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
     let key = |v: u32| mesh.vertices[v as usize].map(|c| (c + 0.0).to_bits());
-    order.sort_unstable_by_key(|&v| key(v));
+    order.par_sort_unstable_by_key(|&v| (key(v), v));
     if let Some(w) = order.windows(2).find(|w| key(w[0]) == key(w[1])) {
         let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
         return Err(violation(format!(
@@ -133,7 +136,7 @@ fn check_duplicate_triangles(mesh: &TissueMesh) -> Result<()> {
             (key, t as u32)
         })
         .collect();
-    keyed.sort_unstable();
+    keyed.par_sort_unstable();
     if let Some(w) = keyed.windows(2).find(|w| w[0].0 == w[1].0) {
         return Err(violation(format!(
             "triangles {} and {} use the same vertices {:?}",
@@ -166,7 +169,7 @@ fn directed_cell_edges(mesh: &TissueMesh) -> Vec<u128> {
             }
         }
     }
-    records.sort_unstable();
+    records.par_sort_unstable();
     records
 }
 

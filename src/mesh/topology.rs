@@ -3,13 +3,15 @@
 //! (exterior-touching) vertices and triangles, mesh corners with their label 4-tuples,
 //! per-cell triangle lists, walls (label pair → triangles) and vertex valences.
 //!
-//! Everything is built by sorting and counting into compressed rows ([`Csr`]): no per-element
-//! allocation, `O(T log T)` for `T` triangles, and deterministic (rows are in ascending order
-//! of the element they list, label sets are sorted ascending).
+//! Everything is built by sorting (in parallel, on unique keys) and counting into compressed
+//! rows ([`Csr`]): no per-element allocation, `O(T log T)` for `T` triangles, and
+//! deterministic at any thread count (rows are in ascending order of the element they list,
+//! label sets are sorted ascending).
 //!
 //! "Labels" below include the exterior label; "cells" exclude it.
 
 use crate::mesh::TissueMesh;
+use rayon::slice::ParallelSliceMut;
 
 /// Compressed rows: row `i` is `values[offsets[i]..offsets[i + 1]]`.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -217,7 +219,7 @@ impl Topology {
                 corners.push((pack([u.min(v), u.max(v)]), (t * 3 + k) as u32));
             }
         }
-        corners.sort_unstable();
+        corners.par_sort_unstable();
         self.triangle_edges = vec![[0; 3]; mesh.triangles.len()];
         let mut edge_triangles = Csr::with_capacity(corners.len() / 2, corners.len());
         let mut edge_labels = Csr::with_capacity(corners.len() / 2, corners.len());
@@ -287,7 +289,7 @@ impl Topology {
             .enumerate()
             .map(|(t, &pair)| (pack(wall_key(pair, mesh.exterior)), t as u32))
             .collect();
-        keyed.sort_unstable();
+        keyed.par_sort_unstable();
         self.triangle_walls = vec![0; mesh.triangles.len()];
         let mut wall_triangles = Csr::with_capacity(keyed.len(), keyed.len());
         for group in keyed.chunk_by(|x, y| x.0 == y.0) {
