@@ -9,12 +9,16 @@
 //!   two components touching along an edge) pass [`check`]; [`non_manifold_cells`] lists
 //!   them separately.
 //! - Each cell must enclose a positive volume (outward orientation).
+//! - The sorts run in parallel (rayon); their keys are unique, so the result does not
+//!   depend on the thread count.
 //! - Degenerate triangles: twice the area ≤ [`ZERO_AREA_TOLERANCE`] × (longest edge)².
-//! - Duplicate vertices: two vertices with bit-identical positions.
+//! - Duplicate vertices: two vertices with bit-identical positions; duplicate triangles: two
+//!   triangles on the same three vertices (a wall listed twice).
 
 use crate::geometry::vec::{dot, norm, sub, triangle_cross};
 use crate::mesh::TissueMesh;
 use crate::{Error, ErrorKind, Result};
+use rayon::slice::ParallelSliceMut;
 
 /// Relative tolerance of the zero-area test: a triangle is degenerate when
 /// `|(b − a) × (c − a)| ≤ ZERO_AREA_TOLERANCE · ℓ_max²`.
@@ -34,6 +38,7 @@ pub fn check(mesh: &TissueMesh) -> Result<()> {
     check_labels(mesh)?;
     check_triangle_areas(mesh)?;
     check_duplicate_vertices(mesh)?;
+    check_duplicate_triangles(mesh)?;
     check_closed_and_oriented(mesh)?;
     check_outward(mesh)
 }
@@ -109,12 +114,33 @@ fn check_triangle_areas(mesh: &TissueMesh) -> Result<()> {
 fn check_duplicate_vertices(mesh: &TissueMesh) -> Result<()> {
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
     let key = |v: u32| mesh.vertices[v as usize].map(|c| (c + 0.0).to_bits());
-    order.sort_unstable_by_key(|&v| key(v));
+    order.par_sort_unstable_by_key(|&v| (key(v), v));
     if let Some(w) = order.windows(2).find(|w| key(w[0]) == key(w[1])) {
         let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));
         return Err(violation(format!(
             "vertices {a} and {b} are at the same position {:?}",
             mesh.vertices[a as usize]
+        )));
+    }
+    Ok(())
+}
+
+fn check_duplicate_triangles(mesh: &TissueMesh) -> Result<()> {
+    let mut keyed: Vec<([u32; 3], u32)> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let mut key = *tri;
+            key.sort_unstable();
+            (key, t as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    if let Some(w) = keyed.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(violation(format!(
+            "triangles {} and {} use the same vertices {:?}",
+            w[0].1, w[1].1, w[0].0
         )));
     }
     Ok(())
@@ -143,7 +169,7 @@ fn directed_cell_edges(mesh: &TissueMesh) -> Vec<u128> {
             }
         }
     }
-    records.sort_unstable();
+    records.par_sort_unstable();
     records
 }
 
@@ -336,6 +362,17 @@ mod tests {
         let mut m = tetra();
         m.triangles[0][2] = 7;
         assert!(message(&m).contains("triangle 0 uses vertex 7"));
+    }
+
+    #[test]
+    fn duplicate_triangle_is_reported() {
+        // Cell 5 gets one face twice, with both orientations: closed and consistent
+        // edge-wise, but a wall listed twice.
+        let mut m = tetra();
+        m.triangles.push([0, 1, 2]);
+        m.triangles.push([0, 2, 1]);
+        m.triangle_cells.extend([[5, 1]; 2]);
+        assert!(message(&m).contains("use the same vertices [0, 1, 2]"));
     }
 
     #[test]
