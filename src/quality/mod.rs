@@ -14,8 +14,7 @@ mod shape;
 mod topology;
 pub mod voxelize;
 
-#[cfg(test)]
-mod testmesh;
+pub mod blocks;
 #[cfg(test)]
 mod tests;
 

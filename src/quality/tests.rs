@@ -1,6 +1,6 @@
 //! Known-answer tests of the estimators on exact block tissues.
 
-use super::testmesh::{Blocks, block_image, block_mesh, image_cells, lattice_corners};
+use super::blocks::{Blocks, block_image, block_mesh, image_cells, lattice_corners};
 use super::voxelize::voxelize;
 use super::*;
 use crate::analysis::Corner;
@@ -382,4 +382,35 @@ fn overlapping_cells_go_to_the_lowest_label_and_are_counted() {
     assert_eq!(counts[1].0, 6);
     assert_eq!(counts[1].1 + vox.overlap_voxels, n6);
     assert!(vox.overlap_voxels > 0);
+}
+
+#[test]
+fn subdivided_cube_grid_scores_complexity_by_triangles_per_cell() {
+    let blocks = Blocks::grid([3, 3, 3], 1.75, 2.0);
+    let mesh = super::blocks::block_mesh_subdivided(&blocks, 6);
+    // 108 faces of 6×6×2 triangles; each cell has 6 faces of 72.
+    assert_eq!(mesh.triangles.len(), 108 * 72);
+    let image = block_image(&blocks, [19, 19, 19], 0.5);
+    let cells = image_cells(&image);
+    let corners = lattice_corners(&blocks, [0.0; 3]);
+    let reference = ImageReference {
+        cells: &cells,
+        corners: &corners,
+    };
+    let q = compute_with_reference(&mesh, &image, reference, &QualityOptions::default()).unwrap();
+    assert!(close(
+        q.get(Estimator::MeshComplexity).unwrap(),
+        152.0 / 432.0
+    ));
+    assert_eq!(q.get(Estimator::ImageAccuracy), Some(1.0));
+    assert!(close(q.get(Estimator::CellConvexity).unwrap(), 1.0));
+    assert!(close(q.get(Estimator::CellVolumeError).unwrap(), 1.0));
+    assert!(close(q.get(Estimator::TriangleAreaDeviation).unwrap(), 1.0));
+    assert_eq!(q.get(Estimator::VertexDistance), Some(1.0));
+    assert!(close(q.get(Estimator::Cell2Adjacency).unwrap(), 1.0));
+    let ecc = 1.0 - 2.0 * (1.0 + 2f64.sqrt()) / (3.0 * 3f64.sqrt());
+    assert!(close(
+        q.get(Estimator::TriangleEccentricity).unwrap(),
+        1.0 - 2.0 * ecc
+    ));
 }

@@ -1,5 +1,7 @@
-//! Test support: exact meshes and label images of tissues made of axis-aligned blocks
-//! (boxes, L-shaped cells...), built independently of the estimators.
+//! Tissues made of axis-aligned blocks (boxes, L-shaped cells, brick walls...) with their
+//! exact label image, exact mesh and corner records, built independently of the
+//! estimators: known-answer tests and benchmarks of the quality module (and of anything
+//! that consumes a mesh with its image).
 
 use std::collections::HashMap;
 
@@ -8,7 +10,7 @@ use crate::image::{LabelData, LabelVolume};
 use crate::mesh::TissueMesh;
 
 /// A coarse grid of blocks, each with a cell label (several blocks may share a label).
-pub(crate) struct Blocks {
+pub struct Blocks {
     /// Number of blocks per axis.
     pub dims: [usize; 3],
     /// Block labels, x fastest.
@@ -40,7 +42,7 @@ impl Blocks {
         self.labels[i + self.dims[0] * (j + self.dims[1] * k)]
     }
 
-    /// Block index along `axis` containing coordinate `x` (half-open), if any.
+    /// Block index along `axis` containing coordinate `x` (half-open), −1 if none.
     fn block_of(&self, axis: usize, x: f64) -> isize {
         let e = &self.edges[axis];
         if x < e[0] || x >= e[e.len() - 1] {
@@ -48,11 +50,21 @@ impl Blocks {
         }
         e.iter().filter(|&&b| b <= x).count() as isize - 1
     }
+
+    /// Position along `axis` of fine lattice index `m` when every block is split in `n`.
+    fn fine(&self, axis: usize, m: usize, n: usize) -> f64 {
+        let e = &self.edges[axis];
+        let (b, r) = (m / n, m % n);
+        if r == 0 {
+            return e[b];
+        }
+        e[b] + (e[b + 1] - e[b]) * r as f64 / n as f64
+    }
 }
 
 /// The exact mesh of the blocks: every block face between two different labels is a quad
 /// split into 4 triangles around its centre, oriented by the mesh convention.
-pub(crate) fn block_mesh(b: &Blocks) -> TissueMesh {
+pub fn block_mesh(b: &Blocks) -> TissueMesh {
     let mut mesh = TissueMesh {
         exterior: b.exterior,
         ..TissueMesh::default()
@@ -121,31 +133,135 @@ pub(crate) fn block_mesh(b: &Blocks) -> TissueMesh {
     mesh
 }
 
-/// The label image of the blocks on a grid of `shape` voxels of size `voxel`.
-pub(crate) fn block_image(b: &Blocks, shape: [usize; 3], voxel: f64) -> LabelVolume {
-    let mut data = Vec::with_capacity(shape[0] * shape[1] * shape[2]);
-    for k in 0..shape[2] {
-        for j in 0..shape[1] {
-            for i in 0..shape[0] {
-                let p = [i, j, k].map(|x| x as f64 * voxel);
-                let blk = [0, 1, 2].map(|a| b.block_of(a, p[a]));
-                let label = if blk.iter().any(|&x| x < 0) {
-                    b.exterior
-                } else {
-                    b.label(blk)
-                };
-                data.push(label);
+/// The exact mesh of the blocks with every block face split into `n` × `n` squares of 2
+/// triangles each (diagonals alternating), vertices shared across faces.
+pub fn block_mesh_subdivided(b: &Blocks, n: usize) -> TissueMesh {
+    let n = n.max(1);
+    let mut mesh = TissueMesh {
+        exterior: b.exterior,
+        ..TissueMesh::default()
+    };
+    let mut lattice: HashMap<[usize; 3], u32> = HashMap::new();
+    let mut vertex = |mesh: &mut TissueMesh, c: [usize; 3]| -> u32 {
+        *lattice.entry(c).or_insert_with(|| {
+            mesh.vertices
+                .push([b.fine(0, c[0], n), b.fine(1, c[1], n), b.fine(2, c[2], n)]);
+            mesh.vertices.len() as u32 - 1
+        })
+    };
+    for a in 0..3 {
+        let (u, v) = ((a + 1) % 3, (a + 2) % 3);
+        for f in 0..=b.dims[a] {
+            for p in 0..b.dims[u] {
+                for q in 0..b.dims[v] {
+                    let mut lo = [0isize; 3];
+                    lo[a] = f as isize - 1;
+                    lo[u] = p as isize;
+                    lo[v] = q as isize;
+                    let mut hi = lo;
+                    hi[a] += 1;
+                    let (la, lb) = (b.label(lo), b.label(hi));
+                    if la == lb {
+                        continue;
+                    }
+                    let (cells, positive) = if la != b.exterior {
+                        ([la, lb], true)
+                    } else {
+                        ([lb, la], false)
+                    };
+                    for s in 0..n {
+                        for t in 0..n {
+                            let corner = |ds: usize, dt: usize| {
+                                let mut c = [0usize; 3];
+                                c[a] = f * n;
+                                c[u] = p * n + s + ds;
+                                c[v] = q * n + t + dt;
+                                c
+                            };
+                            let quad = [
+                                vertex(&mut mesh, corner(0, 0)),
+                                vertex(&mut mesh, corner(1, 0)),
+                                vertex(&mut mesh, corner(1, 1)),
+                                vertex(&mut mesh, corner(0, 1)),
+                            ];
+                            let tris = if (s + t) % 2 == 0 {
+                                [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+                            } else {
+                                [[quad[0], quad[1], quad[3]], [quad[1], quad[2], quad[3]]]
+                            };
+                            for mut tri in tris {
+                                if !positive {
+                                    tri.swap(1, 2);
+                                }
+                                mesh.triangles.push(tri);
+                                mesh.triangle_cells.push(cells);
+                            }
+                        }
+                    }
+                }
             }
         }
     }
-    LabelVolume::new(shape, [voxel; 3], b.exterior, LabelData::U32(data)).expect("valid volume")
+    mesh
+}
+
+/// The label image of the blocks on a grid of `shape` voxels of size `voxel` (µm),
+/// 16-bit when the labels fit.
+pub fn block_image(b: &Blocks, shape: [usize; 3], voxel: f64) -> LabelVolume {
+    let tables: Vec<Vec<isize>> = (0..3)
+        .map(|a| {
+            (0..shape[a])
+                .map(|i| b.block_of(a, i as f64 * voxel))
+                .collect()
+        })
+        .collect();
+    let label = |i: usize, j: usize, k: usize| {
+        let blk = [tables[0][i], tables[1][j], tables[2][k]];
+        if blk.iter().any(|&x| x < 0) {
+            b.exterior
+        } else {
+            b.label(blk)
+        }
+    };
+    let n = shape[0] * shape[1] * shape[2];
+    let max = b
+        .labels
+        .iter()
+        .copied()
+        .chain([b.exterior])
+        .max()
+        .unwrap_or(0);
+    let data = if max <= u16::MAX as u32 {
+        let mut v = Vec::with_capacity(n);
+        for k in 0..shape[2] {
+            for j in 0..shape[1] {
+                v.extend((0..shape[0]).map(|i| label(i, j, k) as u16));
+            }
+        }
+        LabelData::U16(v)
+    } else {
+        let mut v = Vec::with_capacity(n);
+        for k in 0..shape[2] {
+            for j in 0..shape[1] {
+                v.extend((0..shape[0]).map(|i| label(i, j, k)));
+            }
+        }
+        LabelData::U32(v)
+    };
+    LabelVolume::new(shape, [voxel; 3], b.exterior, data).expect("valid volume")
 }
 
 /// Per-label voxel counts and volumes of an image (barycenters are not needed here).
-pub(crate) fn image_cells(image: &LabelVolume) -> Vec<CellStats> {
+pub fn image_cells(image: &LabelVolume) -> Vec<CellStats> {
     let mut counts: HashMap<u32, u64> = HashMap::new();
-    for i in 0..image.len() {
-        *counts.entry(image.data().get(i)).or_default() += 1;
+    let mut dense = vec![0u64; 1 << 16];
+    match image.data() {
+        LabelData::U8(v) => v.iter().for_each(|&l| dense[l as usize] += 1),
+        LabelData::U16(v) => v.iter().for_each(|&l| dense[l as usize] += 1),
+        LabelData::U32(v) => v.iter().for_each(|&l| *counts.entry(l).or_default() += 1),
+    }
+    for (l, &n) in dense.iter().enumerate().filter(|(_, n)| **n > 0) {
+        counts.insert(l as u32, n);
     }
     let vv: f64 = image.voxel_size().iter().product();
     let mut cells: Vec<CellStats> = counts
@@ -169,7 +285,7 @@ pub(crate) fn image_cells(image: &LabelVolume) -> Vec<CellStats> {
 /// cells around a lattice point (the exterior excluded), n = 4 gives the 4 cells and, on
 /// the surface, the exterior with every 3-subset; n = 3 on the surface gives the exterior
 /// with the 3 cells; n = 5 every 4-subset; others nothing. Positions: lattice + `offset`.
-pub(crate) fn lattice_corners(b: &Blocks, offset: [f64; 3]) -> Vec<Corner> {
+pub fn lattice_corners(b: &Blocks, offset: [f64; 3]) -> Vec<Corner> {
     let mut out = Vec::new();
     for k in 0..=b.dims[2] {
         for j in 0..=b.dims[1] {
