@@ -407,7 +407,10 @@ fn subdivided_cube_grid_scores_complexity_by_triangles_per_cell() {
     assert!(close(q.get(Estimator::CellVolumeError).unwrap(), 1.0));
     assert!(close(q.get(Estimator::TriangleAreaDeviation).unwrap(), 1.0));
     assert_eq!(q.get(Estimator::VertexDistance), Some(1.0));
-    assert!(close(q.get(Estimator::Cell2Adjacency).unwrap(), 1.0));
+    // The vertices inside the inner lattice edges lie in 4 cubes: extra mesh corners (with
+    // in-layer diagonal pairs) that the image does not have.
+    assert!(q.get(Estimator::Cell2Adjacency).unwrap() < 1.0);
+    assert!(q.get(Estimator::Cell4Adjacency).unwrap() < 1.0);
     let ecc = 1.0 - 2.0 * (1.0 + 2f64.sqrt()) / (3.0 * 3f64.sqrt());
     assert!(close(
         q.get(Estimator::TriangleEccentricity).unwrap(),
