@@ -62,10 +62,11 @@ pub(crate) fn image_accuracy(
         tp[c] += t;
         mesh_voxels[c] += (r.end - r.start) as u64;
     }
+    let by_label = sorted_cells(cells);
     let image_voxels: Vec<u64> = topology
         .cells()
         .iter()
-        .map(|&l| find_cell(cells, l).map_or(0, |s| s.voxel_count))
+        .map(|&l| find_cell(&by_label, l).map_or(0, |s| s.voxel_count))
         .collect();
     let mut counts = AccuracyCounts::default();
     let mut values = Vec::with_capacity(n);
@@ -102,8 +103,18 @@ fn count_equal(data: &LabelData, start: usize, end: usize, label: u32) -> u64 {
     }
 }
 
-fn find_cell(cells: &[CellStats], label: u32) -> Option<&CellStats> {
-    cells.iter().find(|c| c.label == label)
+/// The image cells sorted by label, for [`find_cell`].
+fn sorted_cells(cells: &[CellStats]) -> Vec<&CellStats> {
+    let mut v: Vec<&CellStats> = cells.iter().collect();
+    v.sort_by_key(|c| c.label);
+    v
+}
+
+fn find_cell<'a>(sorted: &[&'a CellStats], label: u32) -> Option<&'a CellStats> {
+    sorted
+        .binary_search_by_key(&label, |c| c.label)
+        .ok()
+        .map(|i| sorted[i])
 }
 
 /// Vertex distance: (√3/4) / max(√3/4, d̄), d̄ the mean distance from every image corner
@@ -194,11 +205,12 @@ pub(crate) fn cell_volume_error(
     volumes: &[f64],
     cells: &[CellStats],
 ) -> (f64, CellValues) {
+    let by_label = sorted_cells(cells);
     let errors: Vec<f64> = topology
         .cells()
         .iter()
         .zip(volumes)
-        .map(|(&l, &v)| match find_cell(cells, l) {
+        .map(|(&l, &v)| match find_cell(&by_label, l) {
             Some(s) if s.volume > 0.0 => (v - s.volume).abs() / s.volume,
             _ => 1.0,
         })

@@ -144,11 +144,11 @@ const PALETTE: [&str; 8] = [
 const TARGET: f64 = 0.8;
 
 /// Plot geometry: centre and radius of the value-1 ring, canvas size.
-const CX: f64 = 330.0;
-const CY: f64 = 330.0;
+const CX: f64 = 400.0;
+const CY: f64 = 310.0;
 const RADIUS: f64 = 210.0;
-const WIDTH: f64 = 980.0;
-const HEIGHT: f64 = 660.0;
+const WIDTH: f64 = 1040.0;
+const HEIGHT: f64 = 620.0;
 
 /// Point of value `v` on axis `i` of the ten.
 fn axis_point(i: usize, v: f64) -> (f64, f64) {
@@ -218,15 +218,6 @@ pub fn spider_svg(meshes: &[(&str, &Quality)]) -> String {
             xml_escape(e.name())
         );
     }
-    for k in 1..=5 {
-        let v = k as f64 * 0.2;
-        let _ = writeln!(
-            out,
-            r##"<text x="{:.1}" y="{:.1}" font-size="10" fill="#888888">{v:.1}</text>"##,
-            CX + 4.0,
-            CY - RADIUS * v + 11.0
-        );
-    }
     for (m, (_, q)) in meshes.iter().enumerate() {
         let colour = PALETTE[m % PALETTE.len()];
         let points: Vec<(f64, f64)> = Estimator::TEN
@@ -250,6 +241,15 @@ pub fn spider_svg(meshes: &[(&str, &Quality)]) -> String {
             );
         }
     }
+    for k in 1..=5 {
+        let v = k as f64 * 0.2;
+        let _ = writeln!(
+            out,
+            r##"<text x="{:.1}" y="{:.1}" font-size="10" fill="#666666" stroke="white" stroke-width="3" paint-order="stroke">{v:.1}</text>"##,
+            CX + 4.0,
+            CY - RADIUS * v + 11.0
+        );
+    }
     legend(&mut out, meshes);
     out.push_str("</svg>\n");
     out
@@ -257,7 +257,7 @@ pub fn spider_svg(meshes: &[(&str, &Quality)]) -> String {
 
 /// The legend: one colour swatch, name, mean and min per mesh, plus the target ring.
 fn legend(out: &mut String, meshes: &[(&str, &Quality)]) {
-    let x = 680.0;
+    let x = 740.0;
     let mut y = 60.0;
     let _ = writeln!(
         out,
