@@ -28,21 +28,30 @@ set(DRACOSTEM_SONAME "libdracostem.so.${DRACOSTEM_ABI_VERSION}")
 set(DRACOSTEM_REAL_NAME "libdracostem.so.${PROJECT_VERSION}")
 
 set(_cargo_out "${DRACOSTEM_CARGO_TARGET_DIR}/release")
+set(_cargo_targets --lib --bin dracostem)
+set(_cargo_byproducts "${_cargo_out}/libdracostem.so" "${_cargo_out}/dracostem")
+# The comparison harness (cpp_tests/comparators) runs a cargo-built example.
+if(DRACOSTEM_BUILD_TESTS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/cpp_tests/comparators/CMakeLists.txt"
+   AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/examples/delaunay_xyz.rs")
+  list(APPEND _cargo_targets --example delaunay_xyz)
+  set(DRACOSTEM_DELAUNAY_XYZ "${_cargo_out}/examples/delaunay_xyz")
+  list(APPEND _cargo_byproducts "${DRACOSTEM_DELAUNAY_XYZ}")
+endif()
 set(DRACOSTEM_LIB_DIR "${CMAKE_BINARY_DIR}/lib")
 set(DRACOSTEM_LIBRARY "${DRACOSTEM_LIB_DIR}/${DRACOSTEM_REAL_NAME}")
-set(DRACOSTEM_CLI "${_cargo_out}/dracostem")
+set(DRACOSTEM_CLI_EXECUTABLE "${_cargo_out}/dracostem")
 
 # cargo tracks its own dependencies, so it runs on every build and does nothing when
 # up to date; the library is then staged under build/lib with its SONAME links.
 add_custom_target(dracostem_cargo ALL
   COMMAND "${DRACOSTEM_CARGO_EXECUTABLE}" build --release --locked
-          --target-dir "${DRACOSTEM_CARGO_TARGET_DIR}" --lib --bin dracostem
+          --target-dir "${DRACOSTEM_CARGO_TARGET_DIR}" ${_cargo_targets}
   COMMAND "${CMAKE_COMMAND}" -E make_directory "${DRACOSTEM_LIB_DIR}"
   COMMAND "${CMAKE_COMMAND}" -E copy_if_different "${_cargo_out}/libdracostem.so" "${DRACOSTEM_LIBRARY}"
   COMMAND "${CMAKE_COMMAND}" -E create_symlink "${DRACOSTEM_REAL_NAME}" "${DRACOSTEM_LIB_DIR}/${DRACOSTEM_SONAME}"
   COMMAND "${CMAKE_COMMAND}" -E create_symlink "${DRACOSTEM_SONAME}" "${DRACOSTEM_LIB_DIR}/libdracostem.so"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  BYPRODUCTS "${_cargo_out}/libdracostem.so" "${DRACOSTEM_CLI}" "${DRACOSTEM_LIBRARY}"
+  BYPRODUCTS ${_cargo_byproducts} "${DRACOSTEM_LIBRARY}"
              "${DRACOSTEM_LIB_DIR}/${DRACOSTEM_SONAME}" "${DRACOSTEM_LIB_DIR}/libdracostem.so"
   COMMENT "cargo build --release (libdracostem, dracostem CLI)"
   USES_TERMINAL
@@ -61,7 +70,7 @@ install(FILES "${DRACOSTEM_LIBRARY}" "${DRACOSTEM_LIB_DIR}/${DRACOSTEM_SONAME}"
         DESTINATION "${CMAKE_INSTALL_LIBDIR}"
         PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ WORLD_READ
                     OWNER_EXECUTE GROUP_EXECUTE WORLD_EXECUTE)
-install(PROGRAMS "${DRACOSTEM_CLI}" DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(PROGRAMS "${DRACOSTEM_CLI_EXECUTABLE}" DESTINATION "${CMAKE_INSTALL_BINDIR}")
 install(FILES include/dracostem.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 
 set(DRACOSTEM_INSTALL_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
