@@ -21,5 +21,8 @@ mod ffi;
 pub mod image;
 pub mod mesh;
 pub mod options;
+pub mod progress;
+pub mod quality;
 pub mod status;
+pub mod tissue;
 pub mod version;

@@ -5,6 +5,8 @@
 
 use super::ffi::{self, CallResult, Failure, HandleType};
 use super::status::dracostem_status;
+use crate::analysis::AnalysisOptions;
+use crate::draco::pipeline::Method;
 use crate::image::LoadOptions;
 use std::ffi::c_char;
 
@@ -23,6 +25,10 @@ pub(crate) struct OptionValues {
     pub load: LoadOptions,
     /// Seed of the randomized steps.
     pub seed: u64,
+    /// Stack margin and component counting of the image analysis.
+    pub analysis: AnalysisOptions,
+    /// Voronoi-Star or DRACO-Star.
+    pub method: Method,
 }
 
 impl HandleType for dracostem_options {
@@ -46,6 +52,15 @@ pub(crate) const OPTION_KEYS: &[(&str, &str)] = &[
         "\"vx,vy,vz\" in µm, overriding the file's voxel size, or \"file\"",
     ),
     ("seed", "seed of the randomized steps, an unsigned integer"),
+    (
+        "margin_voxels",
+        "distance in voxels under which a cell is \"at the margin\" (default 5)",
+    ),
+    (
+        "components",
+        "count the connected components of every label: true or false (default true)",
+    ),
+    ("method", "meshing method: voronoi or draco (default draco)"),
 ];
 
 fn parse_number<T: std::str::FromStr>(key: &str, value: &str) -> CallResult<T> {
@@ -54,6 +69,26 @@ fn parse_number<T: std::str::FromStr>(key: &str, value: &str) -> CallResult<T> {
             "option `{key}`: `{value}` is not a valid unsigned integer"
         ))
     })
+}
+
+fn parse_bool(key: &str, value: &str) -> CallResult<bool> {
+    match value.trim() {
+        "true" | "1" | "yes" => Ok(true),
+        "false" | "0" | "no" => Ok(false),
+        _ => Err(Failure::invalid(format!(
+            "option `{key}`: `{value}` is not true or false"
+        ))),
+    }
+}
+
+fn parse_method(value: &str) -> CallResult<Method> {
+    match value.trim() {
+        "voronoi" => Ok(Method::Voronoi),
+        "draco" => Ok(Method::Draco),
+        _ => Err(Failure::invalid(format!(
+            "option `method`: `{value}` is not voronoi or draco"
+        ))),
+    }
 }
 
 fn parse_voxel_size(value: &str) -> CallResult<Option<[f64; 3]>> {
@@ -90,6 +125,9 @@ impl OptionValues {
             "memory_limit" => self.load.memory_limit = parse_number(key, value)?,
             "voxel_size" => self.load.voxel_size_override = parse_voxel_size(value)?,
             "seed" => self.seed = parse_number(key, value)?,
+            "margin_voxels" => self.analysis.margin_voxels = parse_number(key, value)?,
+            "components" => self.analysis.components = parse_bool(key, value)?,
+            "method" => self.method = parse_method(value)?,
             _ => {
                 let known: Vec<&str> = OPTION_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(Failure::invalid(format!(
@@ -137,7 +175,8 @@ pub unsafe extern "C" fn dracostem_options_free(
 
 /// Sets option `key` to the text `value` (both NUL-terminated UTF-8). Keys:
 /// `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
-/// or "file"), `seed` (unsigned integer). An unknown key or a malformed value gives
+/// or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
+/// `components` (true/false), `method` (voronoi/draco). An unknown key or a malformed value gives
 /// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
 ///
 /// # Safety

@@ -1,6 +1,108 @@
-//! The `dracostem` command-line tool.
+//! The `dracostem` command-line tool over the Rust API: `info`, `synth`, `mesh`,
+//! `quality`. Std-only argument parsing; `--json` prints one JSON object on stdout.
 
-fn main() {
-    eprintln!("dracostem: no command yet");
-    std::process::exit(2);
+mod args;
+mod demo;
+mod info;
+mod json;
+mod mesh;
+mod progress;
+mod quality;
+mod synth;
+
+use std::process::ExitCode;
+
+const USAGE: &str = "\
+dracostem — DRACO-STEM meshes of plant tissue from segmented 3D cell-label images
+
+usage:
+  dracostem info IMAGE|--demo [--json] [--background N] [--barycenters FILE.xyz]
+  dracostem synth [--seed N] [--preset default|hard] [knobs...] -o OUT.tif
+  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco] [--json] [--report DIR] [--ascii]
+  dracostem quality MESH.ply IMAGE [--json] [--report DIR]
+  dracostem help [COMMAND]
+  dracostem --version
+
+IMAGE: .inr, .inr.gz or .tif/.tiff label image (recognised by content).
+Run `dracostem help COMMAND` for the options of a command.
+";
+
+/// A failure of a command: a message and the process exit code.
+pub struct CliError {
+    /// What went wrong.
+    pub message: String,
+    /// 1 for a failed run, 2 for a usage error.
+    pub code: u8,
+}
+
+impl CliError {
+    /// A usage error (exit code 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        CliError {
+            message: message.into(),
+            code: 2,
+        }
+    }
+}
+
+impl From<dracostem::Error> for CliError {
+    fn from(e: dracostem::Error) -> Self {
+        CliError {
+            message: e.message,
+            code: 1,
+        }
+    }
+}
+
+impl From<String> for CliError {
+    fn from(message: String) -> Self {
+        CliError::usage(message)
+    }
+}
+
+/// Result of a command.
+pub type CliResult = Result<(), CliError>;
+
+fn help(command: Option<&str>) -> CliResult {
+    match command {
+        None => print!("{USAGE}"),
+        Some("info") => print!("{}", info::help()),
+        Some("synth") => print!("{}", synth::help()),
+        Some("mesh") => print!("{}", mesh::help()),
+        Some("quality") => print!("{}", quality::help()),
+        Some(other) => return Err(CliError::usage(format!("unknown command `{other}`"))),
+    }
+    Ok(())
+}
+
+fn run(argv: &[String]) -> CliResult {
+    let Some(command) = argv.first() else {
+        return Err(CliError::usage("no command given (try `dracostem help`)"));
+    };
+    let rest = &argv[1..];
+    match command.as_str() {
+        "info" => info::run(rest),
+        "synth" => synth::run(rest),
+        "mesh" => mesh::run(rest),
+        "quality" => quality::run(rest),
+        "help" | "--help" | "-h" => help(rest.first().map(String::as_str)),
+        "--version" | "-V" | "version" => {
+            println!("dracostem {}", env!("CARGO_PKG_VERSION"));
+            Ok(())
+        }
+        other => Err(CliError::usage(format!(
+            "unknown command `{other}` (try `dracostem help`)"
+        ))),
+    }
+}
+
+fn main() -> ExitCode {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    match run(&argv) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dracostem: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
 }

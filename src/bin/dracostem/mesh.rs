@@ -1,0 +1,180 @@
+//! `dracostem mesh IMAGE|--demo -o OUT`: the Voronoi-Star or DRACO-Star pipeline from a
+//! label image to a wall mesh file (format from the extension), with counts and the time
+//! of each step; `--report DIR` adds the quality table, JSON and spider plot.
+
+use crate::args::{Args, OptSpec, help_lines};
+use crate::json::Json;
+use crate::progress::{TerminalProgress, timed};
+use crate::{CliError, CliResult, demo, quality};
+use dracostem::analysis::{AnalysisOptions, analyze};
+use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct_with};
+use dracostem::geometry::delaunay::delaunay_3d;
+use dracostem::image::{LoadOptions, load};
+use dracostem::io::{Format, WriteOptions, write_with};
+use dracostem::mesh::invariants;
+use dracostem::progress::Progress;
+use std::path::Path;
+
+const SPECS: &[OptSpec] = &[
+    OptSpec {
+        name: "o",
+        takes_value: true,
+        help: "output mesh file (.ply, .vtu, .msh, .obj)",
+    },
+    OptSpec {
+        name: "demo",
+        takes_value: false,
+        help: "mesh the built-in demo tissue instead of an IMAGE",
+    },
+    OptSpec {
+        name: "method",
+        takes_value: true,
+        help: "voronoi or draco (default voronoi)",
+    },
+    OptSpec {
+        name: "seed",
+        takes_value: true,
+        help: "seed of the randomized steps (default 0)",
+    },
+    OptSpec {
+        name: "background",
+        takes_value: true,
+        help: "background label (default 1)",
+    },
+    OptSpec {
+        name: "ascii",
+        takes_value: false,
+        help: "write PLY as ASCII",
+    },
+    OptSpec {
+        name: "json",
+        takes_value: false,
+        help: "print counts and seconds per step as one JSON object",
+    },
+    OptSpec {
+        name: "report",
+        takes_value: true,
+        help: "write the quality report (table, JSON, SVG) to DIR",
+    },
+];
+
+/// The help text of `mesh`.
+pub fn help() -> String {
+    format!(
+        "usage: dracostem mesh IMAGE|--demo -o OUT.ply [options]\n\n\
+         Meshes the cell walls of a label image (Voronoi-Star or DRACO-Star).\n\n{}",
+        help_lines(SPECS)
+    )
+}
+
+fn method(args: &Args) -> Result<Method, CliError> {
+    match args.value("method").unwrap_or("voronoi") {
+        "voronoi" => Ok(Method::Voronoi),
+        "draco" => Ok(Method::Draco),
+        other => Err(CliError::usage(format!(
+            "--method: `{other}` is not voronoi or draco"
+        ))),
+    }
+}
+
+/// Runs `mesh` with the arguments after the command name.
+pub fn run(raw: &[String]) -> CliResult {
+    let args = Args::parse(raw, SPECS)?;
+    let output = args
+        .value("o")
+        .ok_or_else(|| CliError::usage("missing -o OUT (the mesh file to write)"))?;
+    let output = Path::new(output);
+    let format = Format::from_path(output)?;
+    let mut load_options = LoadOptions::default();
+    if let Some(bg) = args.parsed::<u32>("background")? {
+        load_options.background = bg;
+    }
+    let seed = args.parsed::<u64>("seed")?.unwrap_or(0);
+    let (volume, load_seconds) = if args.flag("demo") {
+        args.expect_positional(&[])?;
+        let (v, s) = timed(|| demo::demo_tissue(seed));
+        (v?, s)
+    } else {
+        args.expect_positional(&["IMAGE"])?;
+        let (v, s) = timed(|| load(&args.positional[0], &load_options));
+        (v?, s)
+    };
+    let reporter = TerminalProgress::new();
+    let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
+    let progress = Progress::new(&callback);
+    let (adjacency, analysis_seconds) =
+        timed(|| analyze(&volume, &AnalysisOptions::default(), &progress));
+    let adjacency = adjacency?;
+    let options = DracoOptions {
+        method: method(&args)?,
+        seed,
+        ..DracoOptions::default()
+    };
+    let input = DracoInput {
+        volume: &volume,
+        cells: &adjacency.cells,
+        corners: &adjacency.corners,
+    };
+    let tetrahedrize = |points: &[[f64; 3]]| delaunay_3d(points).map(|d| d.tetrahedra);
+    let output_mesh = reconstruct_with(input, &options, &tetrahedrize, &progress);
+    reporter.finish();
+    let output_mesh = output_mesh?;
+    let mesh = &output_mesh.mesh;
+    invariants::check(mesh)?;
+    let write_options = WriteOptions {
+        cell_properties: None,
+        ascii: args.flag("ascii"),
+    };
+    let ((), write_seconds) = {
+        let (r, s) = timed(|| write_with(mesh, output, format, &write_options));
+        (r?, s)
+    };
+    if let Some(dir) = args.value("report") {
+        quality::write_report(mesh, &volume, &adjacency, Path::new(dir))?;
+    }
+    let topo = mesh.topology();
+    let t = &output_mesh.timings;
+    let seconds = Json::object()
+        .with("load", load_seconds)
+        .with("analysis", analysis_seconds)
+        .with("delaunay", t.delaunay.as_secs_f64())
+        .with("carve", t.carve.as_secs_f64())
+        .with("optimize", t.optimize.as_secs_f64())
+        .with("dual", t.dual.as_secs_f64())
+        .with("triangulate", t.triangulate.as_secs_f64())
+        .with("write", write_seconds);
+    let summary = Json::object()
+        .with("output", output.display().to_string())
+        .with(
+            "method",
+            if options.method == Method::Draco {
+                "draco"
+            } else {
+                "voronoi"
+            },
+        )
+        .with("image_cells", adjacency.cells.len())
+        .with("cells", topo.cell_labels.len())
+        .with("vertices", mesh.vertices.len())
+        .with("triangles", mesh.triangles.len())
+        .with("walls", topo.walls.len())
+        .with("junction_edges", topo.junction_edges.len())
+        .with("corners", topo.corners().len())
+        .with("tetrahedra", output_mesh.complex.tetrahedra.len())
+        .with("seconds", seconds);
+    if args.flag("json") {
+        println!("{}", summary.to_text());
+    } else {
+        println!(
+            "{}: {} cells, {} vertices, {} triangles, {} walls ({} of {} image cells meshed)",
+            output.display(),
+            topo.cell_labels.len(),
+            mesh.vertices.len(),
+            mesh.triangles.len(),
+            topo.walls.len(),
+            topo.cell_labels.len(),
+            adjacency.cells.len()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,96 @@
+//! `dracostem mesh --demo` and `dracostem quality` on the result: counts, a mesh file that
+//! reads back, and quality scores in [0, 1].
+
+mod cli_common;
+
+use cli_common::{parse, run, run_ok, temp_dir};
+
+#[test]
+fn mesh_demo_json_file_and_quality() {
+    let dir = temp_dir("mesh-demo");
+    let ply = dir.join("demo.ply");
+    let ply_s = ply.to_str().unwrap();
+    let report = dir.join("report");
+    let json = parse(&run_ok(&[
+        "mesh",
+        "--demo",
+        "-o",
+        ply_s,
+        "--method",
+        "voronoi",
+        "--json",
+        "--report",
+        report.to_str().unwrap(),
+    ]));
+    let triangles = json.get("triangles").num() as usize;
+    let cells = json.get("cells").num() as usize;
+    assert!(triangles > 100 && cells > 10, "{json:?}");
+    assert!(cells <= json.get("image_cells").num() as usize);
+    for step in [
+        "load",
+        "analysis",
+        "delaunay",
+        "carve",
+        "dual",
+        "triangulate",
+        "write",
+    ] {
+        assert!(json.get("seconds").get(step).num() >= 0.0, "{step}");
+    }
+    let mesh = dracostem::io::ply::read_ply(&ply).unwrap();
+    assert_eq!(mesh.triangles.len(), triangles);
+    dracostem::mesh::invariants::check(&mesh).unwrap();
+    for file in ["quality.txt", "quality.json", "quality.svg"] {
+        assert!(report.join(file).exists(), "{file}");
+    }
+
+    // Quality of the written mesh against the demo image written by synth (same tissue).
+    let tif = dir.join("demo.tif");
+    run_ok(&["synth", "--seed", "1", "-o", tif.to_str().unwrap()]);
+    let q = parse(&run_ok(&[
+        "quality",
+        ply_s,
+        tif.to_str().unwrap(),
+        "--json",
+    ]));
+    for key in [
+        "cell_convexity",
+        "epidermis_cell_angle",
+        "cell_cliques",
+        "image_accuracy",
+        "vertex_distance",
+        "cell_2_adjacency",
+        "triangle_area_deviation",
+        "triangle_eccentricity",
+        "vertex_valence",
+        "mesh_complexity",
+        "cell_volume_error",
+        "cell_4_adjacency",
+        "mean",
+        "min",
+    ] {
+        let v = q.get(key).num();
+        assert!((0.0..=1.0).contains(&v), "{key} = {v}");
+    }
+    assert_eq!(q.get("triangles").num() as usize, triangles);
+    assert_eq!(q.get("cells").num() as usize, cells);
+    assert!(q.get("min").num() <= q.get("mean").num());
+}
+
+#[test]
+fn mesh_refuses_unknown_extension_and_method() {
+    let dir = temp_dir("mesh-bad");
+    let out = run(&["mesh", "--demo", "-o", dir.join("x.stl").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("x.stl"));
+    let out = run(&[
+        "mesh",
+        "--demo",
+        "-o",
+        dir.join("x.ply").to_str().unwrap(),
+        "--method",
+        "magic",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!dir.join("x.ply").exists());
+}
