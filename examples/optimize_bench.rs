@@ -4,12 +4,8 @@
 //!
 //! Usage: `cargo run --release --example optimize_bench [image.inr.gz] [cycles] [seed]`
 //! (default image: `$DRACOSTEM_DATA/vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz`).
-//! The cell statistics and corners come from the draco tests' stand-in image analysis.
 
-#[path = "../tests/draco_common/mod.rs"]
-mod draco_common;
-
-use dracostem::analysis::Corner;
+use dracostem::analysis::{AnalysisOptions, Corner, analyze};
 use dracostem::draco::AdjacencyComplex;
 use dracostem::draco::carve::{CarveOptions, carve};
 use dracostem::draco::optimize::{OptimizeOptions, optimize_with_corners};
@@ -76,7 +72,8 @@ fn main() -> dracostem::Result<()> {
 
     let start = Instant::now();
     let volume = load(std::path::Path::new(&path), &LoadOptions::default())?;
-    let (cells, corners) = draco_common::analyze(&volume);
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none())?;
+    let (cells, corners) = (adjacency.cells, adjacency.corners);
     let background = volume.background();
     println!(
         "{path}: {} cells, {} corners, load+analysis {:.2} s",
@@ -85,9 +82,7 @@ fn main() -> dracostem::Result<()> {
         start.elapsed().as_secs_f64()
     );
     let start = Instant::now();
-    let tetrahedrize =
-        |p: &[[f64; 3]]| Ok(dracostem::geometry::delaunay::delaunay_3d(p)?.tetrahedra);
-    let delaunay = delaunay_complex(&cells, background, 1.0, &tetrahedrize)?;
+    let delaunay = delaunay_complex(&cells, background, 1.0)?;
     let (carved, _) = carve(&delaunay, &volume, &corners, &CarveOptions::default())?;
     println!(
         "delaunay {} tets, carved {} tets, {:.2} s",

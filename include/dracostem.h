@@ -191,9 +191,70 @@ typedef uint32_t dracostem_mesh_format;
 #endif // __cplusplus
 
 /**
- * One quality estimator.
+ * The quality estimators; the first ten are the paper's (spider plot, mean, min).
+ * Every score is in [0, 1], 1 best.
  */
-typedef struct Estimator Estimator;
+enum dracostem_estimator
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Cell volume over convex hull volume.
+   */
+  DRACOSTEM_ESTIMATOR_CELL_CONVEXITY = 0,
+  /**
+   * Cell angles at surface junctions.
+   */
+  DRACOSTEM_ESTIMATOR_EPIDERMIS_CELL_ANGLE = 1,
+  /**
+   * Share of cell corners where too many cells meet.
+   */
+  DRACOSTEM_ESTIMATOR_CELL_CLIQUES = 2,
+  /**
+   * Voxel overlap of the voxelized mesh with the image (needs the image).
+   */
+  DRACOSTEM_ESTIMATOR_IMAGE_ACCURACY = 3,
+  /**
+   * Distance of image corners to mesh corners (needs the image).
+   */
+  DRACOSTEM_ESTIMATOR_VERTEX_DISTANCE = 4,
+  /**
+   * Jaccard index of the cell adjacency pairs (needs the image).
+   */
+  DRACOSTEM_ESTIMATOR_CELL2_ADJACENCY = 5,
+  /**
+   * Spread of the triangle areas.
+   */
+  DRACOSTEM_ESTIMATOR_TRIANGLE_AREA_DEVIATION = 6,
+  /**
+   * Sine eccentricity of the triangles.
+   */
+  DRACOSTEM_ESTIMATOR_TRIANGLE_ECCENTRICITY = 7,
+  /**
+   * Valence of the wall-interior vertices versus 6.
+   */
+  DRACOSTEM_ESTIMATOR_VERTEX_VALENCE = 8,
+  /**
+   * Triangles per cell versus 152.
+   */
+  DRACOSTEM_ESTIMATOR_MESH_COMPLEXITY = 9,
+  /**
+   * Relative cell volume error versus the image (needs the image).
+   */
+  DRACOSTEM_ESTIMATOR_CELL_VOLUME_ERROR = 10,
+  /**
+   * Jaccard index of the corner 4-tuples (needs the image).
+   */
+  DRACOSTEM_ESTIMATOR_CELL4_ADJACENCY = 11,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum dracostem_estimator dracostem_estimator;
+#else
+typedef uint32_t dracostem_estimator;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
 
 /**
  * A 3D cell-label image (dimensions, voxel size in µm, background label, labels in their
@@ -218,6 +279,19 @@ typedef struct dracostem_mesh dracostem_mesh;
  * the last failed call it was passed to. Not to be used from two threads at once.
  */
 typedef struct dracostem_options dracostem_options;
+
+/**
+ * The quality measures of one mesh. Created by `dracostem_quality_compute`, freed by
+ * `dracostem_quality_free`. Independent of the handles it was computed from.
+ */
+typedef struct dracostem_quality dracostem_quality;
+
+/**
+ * An analysed tissue: the image it came from (shared, so the image handle may be freed)
+ * and what the voxel pass measured. Created by `dracostem_tissue_new`, freed by
+ * `dracostem_tissue_free`.
+ */
+typedef struct dracostem_tissue dracostem_tissue;
 
 /**
  * A summary of an image, filled by `dracostem_image_info`.
@@ -294,6 +368,133 @@ typedef struct dracostem_mesh_summary {
    */
   uint64_t corner_count;
 } dracostem_mesh_summary;
+
+/**
+ * Overall figures of a quality computation, filled by `dracostem_quality_info`.
+ */
+typedef struct dracostem_quality_summary {
+  /**
+   * Mean of the computed estimators among the paper's ten.
+   */
+  double mean;
+  /**
+   * Minimum of the computed estimators among the paper's ten.
+   */
+  double min;
+  /**
+   * Wall-clock seconds of the computation.
+   */
+  double seconds;
+  /**
+   * Number of triangles of the mesh.
+   */
+  uint64_t triangles;
+  /**
+   * Number of cells of the mesh.
+   */
+  uint64_t cells;
+  /**
+   * Voxels claimed by more than one cell when voxelizing the mesh (0 for a valid mesh).
+   */
+  uint64_t overlap_voxels;
+  /**
+   * 1 when all ten estimators were computed (an image was given), else 0.
+   */
+  uint32_t complete;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+} dracostem_quality_summary;
+
+/**
+ * Progress callback of long steps: receives the step name (NUL-terminated, valid during
+ * the call), the fraction done in [0, 1] and the caller's `userdata`; returns non-zero to
+ * continue, 0 to cancel (the step then fails with `DRACOSTEM_STATUS_CANCELLED` and
+ * produces no result). It may be called from worker threads, but never concurrently:
+ * the library serializes the calls.
+ */
+typedef int32_t (*dracostem_progress_fn)(const char *step, double fraction, void *userdata);
+
+/**
+ * Counts of an analysed tissue, filled by `dracostem_tissue_info`.
+ */
+typedef struct dracostem_tissue_summary {
+  /**
+   * Number of cells (background excluded).
+   */
+  uint64_t cell_count;
+  /**
+   * Number of 6-adjacent label pairs, background pairs included.
+   */
+  uint64_t adjacent_pair_count;
+  /**
+   * Number of 6-adjacent pairs of cells (background excluded).
+   */
+  uint64_t cell_pair_count;
+  /**
+   * Number of label triples of 2×2×2 voxel cubes (junction samples).
+   */
+  uint64_t junction_count;
+  /**
+   * Number of label 4-tuples of 2×2×2 voxel cubes (corners).
+   */
+  uint64_t corner_count;
+  /**
+   * Number of L1 cells (touching the background).
+   */
+  uint64_t l1_count;
+  /**
+   * Number of L2 cells (neighbours of L1).
+   */
+  uint64_t l2_count;
+  /**
+   * Number of labels made of more than one 6-connected component.
+   */
+  uint64_t multi_component_count;
+  /**
+   * The background label.
+   */
+  uint32_t background;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+} dracostem_tissue_summary;
+
+/**
+ * One cell as measured on the image, filled by `dracostem_tissue_cell`.
+ */
+typedef struct dracostem_cell_info {
+  /**
+   * The label.
+   */
+  uint32_t label;
+  /**
+   * 1 for L1, 2 for L2, 0 otherwise.
+   */
+  uint32_t layer;
+  /**
+   * Number of voxels.
+   */
+  uint64_t voxel_count;
+  /**
+   * Volume, µm³.
+   */
+  double volume;
+  /**
+   * Barycenter of the voxel centres, µm.
+   */
+  double barycenter[3];
+  /**
+   * 1 when the cell comes within the margin distance of an image face.
+   */
+  uint32_t at_margin;
+  /**
+   * Number of 6-connected components (1 for a well-formed cell; 0 if not counted).
+   */
+  uint32_t components;
+} dracostem_cell_info;
 
 #ifdef __cplusplus
 extern "C" {
@@ -543,7 +744,8 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
 /**
  * Sets option `key` to the text `value` (both NUL-terminated UTF-8). Keys:
  * `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
- * or "file"), `seed` (unsigned integer). An unknown key or a malformed value gives
+ * or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
+ * `components` (true/false), `method` (voronoi/draco). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety
@@ -604,10 +806,217 @@ dracostem_status dracostem_options_set_seed(struct dracostem_options *options, u
 const char *dracostem_options_last_error(const struct dracostem_options *options);
 
 /**
+ * Computes the quality estimators of `mesh`. With a `tissue` (or an `image`, which is
+ * then analysed), all twelve are computed against the image (its background must be the
+ * mesh exterior label); with both NULL only the seven image-free ones are. `options` may
+ * be NULL and receives the error message. `*out` is written only on success.
+ *
+ * # Safety
+ * `mesh` must be live; `image`, `tissue`, `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_quality_compute(const struct dracostem_mesh *mesh,
+                                           const struct dracostem_image *image,
+                                           const struct dracostem_tissue *tissue,
+                                           const struct dracostem_options *options,
+                                           struct dracostem_quality **out);
+
+/**
+ * The score of `estimator` (a `dracostem_estimator` value) in `*value`;
+ * `DRACOSTEM_STATUS_NOT_AVAILABLE` when it was not computed (image estimators without
+ * an image).
+ *
+ * # Safety
+ * `quality` must be live; `value` writable.
+ */
+dracostem_status dracostem_quality_get(const struct dracostem_quality *quality,
+                                       uint32_t estimator_code,
+                                       double *value);
+
+/**
+ * Fills `*info` with the mean and minimum over the ten, counts and time.
+ *
+ * # Safety
+ * `quality` must be live; `info` writable.
+ */
+dracostem_status dracostem_quality_info(const struct dracostem_quality *quality,
+                                        struct dracostem_quality_summary *info);
+
+/**
+ * Borrowed views of the per-cell values of `estimator`: `*labels` and `*values` receive
+ * `*count` cell labels (ascending) and scores. `DRACOSTEM_STATUS_NOT_AVAILABLE` when the
+ * estimator is not per cell or was not computed. Valid until the quality is freed.
+ *
+ * # Safety
+ * `quality` must be live; `labels`, `values`, `count` writable.
+ */
+dracostem_status dracostem_quality_cell_values(const struct dracostem_quality *quality,
+                                               uint32_t estimator_code,
+                                               const uint32_t **labels,
+                                               const double **values,
+                                               size_t *count);
+
+/**
+ * The snake-case key of `estimator` ("cell_convexity", ...), a static string; NULL for
+ * a value that is not an estimator.
+ */
+const char *dracostem_estimator_key(uint32_t estimator_code);
+
+/**
+ * Frees a quality handle. NULL is a no-op; a freed or foreign pointer gives
+ * `DRACOSTEM_STATUS_INVALID_HANDLE`.
+ *
+ * # Safety
+ * `quality` must be NULL or a pointer obtained from dracostem.
+ */
+dracostem_status dracostem_quality_free(struct dracostem_quality *quality);
+
+/**
+ * The message of the last failed call on `quality` ("" if none). Never NULL.
+ *
+ * # Safety
+ * `quality` may be anything; only live handles are dereferenced.
+ */
+const char *dracostem_quality_last_error(const struct dracostem_quality *quality);
+
+/**
  * A static, NUL-terminated English description of `status` (any integer is accepted;
  * unknown values give "unknown status"). Never NULL; never free it.
  */
 const char *dracostem_status_str(int32_t status);
+
+/**
+ * Analyses `image` (cells, walls, junctions, corners, layers; one parallel,
+ * deterministic voxel pass) into a new tissue in `*out`. `options` may be NULL
+ * (defaults) and receives the error message (an image with only background:
+ * `DRACOSTEM_STATUS_NO_CELLS`). `progress` may be NULL; returning 0 from it cancels
+ * (`DRACOSTEM_STATUS_CANCELLED`, no tissue). Free the tissue with `dracostem_tissue_free`.
+ *
+ * # Safety
+ * `image` must be a live image; `options` NULL or live; `out` writable; `progress` NULL
+ * or a valid function.
+ */
+dracostem_status dracostem_tissue_new(const struct dracostem_image *image,
+                                      const struct dracostem_options *options,
+                                      dracostem_progress_fn progress,
+                                      void *userdata,
+                                      struct dracostem_tissue **out);
+
+/**
+ * Fills `*info` with the counts of the analysed tissue.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `info` writable.
+ */
+dracostem_status dracostem_tissue_info(const struct dracostem_tissue *tissue,
+                                       struct dracostem_tissue_summary *info);
+
+/**
+ * Borrowed view of the cell labels (background excluded), ascending; valid until the
+ * tissue is freed.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `labels` and `count` writable.
+ */
+dracostem_status dracostem_tissue_cells(const struct dracostem_tissue *tissue,
+                                        const uint32_t **labels,
+                                        size_t *count);
+
+/**
+ * Fills `*info` with the measurements of cell `label` (not a cell:
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT`).
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `info` writable.
+ */
+dracostem_status dracostem_tissue_cell(const struct dracostem_tissue *tissue,
+                                       uint32_t label,
+                                       struct dracostem_cell_info *info);
+
+/**
+ * Borrowed view of every 6-adjacent label pair, background included: `*pairs` receives
+ * 2·`*count` labels (each pair ascending, pairs sorted). Valid until the tissue is freed.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `pairs` and `count` writable.
+ */
+dracostem_status dracostem_tissue_adjacent_pairs(const struct dracostem_tissue *tissue,
+                                                 const uint32_t **pairs,
+                                                 size_t *count);
+
+/**
+ * Borrowed view of the 6-adjacent pairs of cells (background excluded), as
+ * `dracostem_tissue_adjacent_pairs`.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `pairs` and `count` writable.
+ */
+dracostem_status dracostem_tissue_cell_pairs(const struct dracostem_tissue *tissue,
+                                             const uint32_t **pairs,
+                                             size_t *count);
+
+/**
+ * Borrowed views of the corners (label 4-tuples of 2×2×2 voxel cubes, background
+ * included): `*labels` receives 4·`*count` labels, `*positions` (may be NULL if not
+ * wanted) 3·`*count` doubles, the mean cube centre of each corner in µm. Valid until the
+ * tissue is freed.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `labels` and `count` writable; `positions` NULL or
+ * writable.
+ */
+dracostem_status dracostem_tissue_corners(const struct dracostem_tissue *tissue,
+                                          const uint32_t **labels,
+                                          const double **positions,
+                                          size_t *count);
+
+/**
+ * The area (µm², voxel faces times their sizes) of the wall between labels `a` and `b`
+ * (either may be the background) in `*area`; not adjacent:
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT`.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `area` writable.
+ */
+dracostem_status dracostem_tissue_wall_area(const struct dracostem_tissue *tissue,
+                                            uint32_t a,
+                                            uint32_t b,
+                                            double *area);
+
+/**
+ * Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
+ * optimization against the image adjacencies,) dualization and interface triangulation,
+ * then checks every mesh invariant. `options` (may be NULL) gives the method (`method`:
+ * voronoi or draco) and the seed, and receives the error message. `progress` may be
+ * NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`, no mesh). `*out` receives a
+ * new mesh (free it with `dracostem_mesh_free`), written only on success.
+ *
+ * # Safety
+ * `tissue` must be live; `options` NULL or live; `out` writable; `progress` NULL or a
+ * valid function.
+ */
+dracostem_status dracostem_tissue_mesh(const struct dracostem_tissue *tissue,
+                                       const struct dracostem_options *options,
+                                       dracostem_progress_fn progress,
+                                       void *userdata,
+                                       struct dracostem_mesh **out);
+
+/**
+ * Frees a tissue. NULL is a no-op; a freed or foreign pointer gives
+ * `DRACOSTEM_STATUS_INVALID_HANDLE`.
+ *
+ * # Safety
+ * `tissue` must be NULL or a pointer obtained from dracostem.
+ */
+dracostem_status dracostem_tissue_free(struct dracostem_tissue *tissue);
+
+/**
+ * The message of the last failed call on `tissue` ("" if none); owned by the handle,
+ * valid until the next failing call on it or until it is freed. Never NULL.
+ *
+ * # Safety
+ * `tissue` may be anything; only live handles are dereferenced.
+ */
+const char *dracostem_tissue_last_error(const struct dracostem_tissue *tissue);
 
 /**
  * The version of the loaded library as a static NUL-terminated string ("0.1.0").

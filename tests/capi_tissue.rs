@@ -62,10 +62,19 @@ fn octant_tissue_counts_and_cells() {
     let img = image(&octants(), 6);
     let mut calls = 0u32;
     let mut tissue = ptr::null_mut();
+    let mut options = ptr::null_mut();
     unsafe {
+        // With the reference's 5-voxel stack margin every cell of this 6-voxel image is
+        // "at the margin" and in no layer; a zero margin makes all eight octants L1.
+        assert_eq!(dracostem_options_new(&mut options), dracostem_status::Ok);
+        let (key, value) = (c"margin_voxels", c"0");
+        assert_eq!(
+            dracostem_options_set(options, key.as_ptr(), value.as_ptr()),
+            dracostem_status::Ok
+        );
         let status = dracostem_tissue_new(
             img,
-            ptr::null(),
+            options,
             Some(count_calls),
             (&mut calls as *mut u32).cast(),
             &mut tissue,
@@ -162,6 +171,25 @@ fn octant_tissue_counts_and_cells() {
         assert!(quads.chunks(4).any(|q| q == [2, 3, 4, 5]));
         assert!(!positions.is_null());
         assert_eq!(dracostem_tissue_free(tissue), dracostem_status::Ok);
+        assert_eq!(dracostem_options_free(options), dracostem_status::Ok);
+    }
+}
+
+#[test]
+fn default_stack_margin_keeps_small_images_out_of_the_layers() {
+    let img = image(&octants(), 6);
+    let mut tissue = ptr::null_mut();
+    unsafe {
+        let status = dracostem_tissue_new(img, ptr::null(), None, ptr::null_mut(), &mut tissue);
+        assert_eq!(status, dracostem_status::Ok);
+        let mut info = dracostem_tissue_summary::default();
+        assert_eq!(
+            dracostem_tissue_info(tissue, &mut info),
+            dracostem_status::Ok
+        );
+        assert_eq!((info.cell_count, info.l1_count, info.l2_count), (8, 0, 0));
+        dracostem_tissue_free(tissue);
+        dracostem_image_free(img);
     }
 }
 

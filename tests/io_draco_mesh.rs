@@ -1,13 +1,12 @@
 //! The mesh module and the writers on a real pipeline mesh: the Voronoi-Star reconstruction
-//! of a synthetic ball tissue (through the draco tests' stand-ins for the Delaunay step and
-//! the image analysis). Checks topology and geometry consistency and exact PLY round trips.
+//! of a synthetic ball tissue (the draco tests' weighted Voronoi ball). Checks topology and geometry consistency and exact PLY round trips.
 
 #[path = "draco_common/mod.rs"]
 #[allow(dead_code, unused_imports)]
 mod draco_common;
 
-use draco_common::{TissueParams, bowyer_watson, synthetic_tissue};
-use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct_with};
+use draco_common::{TissueParams, synthetic_tissue};
+use dracostem::draco::pipeline::{DracoOptions, Method, reconstruct};
 use dracostem::io::{self, Format, WriteOptions};
 use dracostem::mesh::curvature::outer_surface_curvature;
 use dracostem::mesh::properties::{cell_geometry, wall_geometry};
@@ -26,16 +25,11 @@ fn voronoi_mesh() -> TissueMesh {
         weight_spread: 0.0,
         seed: 11,
     });
-    let input = DracoInput {
-        volume: &tissue.volume,
-        cells: &tissue.cells,
-        corners: &tissue.corners,
-    };
     let options = DracoOptions {
         method: Method::Voronoi,
         ..DracoOptions::default()
     };
-    reconstruct_with(input, &options, &bowyer_watson, &Progress::none())
+    reconstruct(tissue.input(), &options, &Progress::none())
         .unwrap()
         .mesh
 }

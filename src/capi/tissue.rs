@@ -8,8 +8,7 @@ use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
 use crate::analysis::{ImageAdjacency, analyze};
-use crate::draco::pipeline::{DracoInput, DracoOptions, reconstruct_with};
-use crate::geometry::delaunay::delaunay_3d;
+use crate::draco::pipeline::{DracoInput, DracoOptions, reconstruct};
 use crate::image::LabelVolume;
 use crate::progress::Progress;
 use std::ffi::{c_char, c_void};
@@ -342,8 +341,7 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
             seed: values.seed,
             ..DracoOptions::default()
         };
-        let tetrahedrize = |points: &[[f64; 3]]| delaunay_3d(points).map(|d| d.tetrahedra);
-        let output = reconstruct_with(input, &draco, &tetrahedrize, &progress)?;
+            let output = reconstruct(input, &draco, &progress)?;
         out.write(mesh_handle(output.mesh));
         Ok(())
     })

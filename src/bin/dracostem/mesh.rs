@@ -7,8 +7,7 @@ use crate::json::Json;
 use crate::progress::{TerminalProgress, timed};
 use crate::{CliError, CliResult, demo, quality};
 use dracostem::analysis::{AnalysisOptions, analyze};
-use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct_with};
-use dracostem::geometry::delaunay::delaunay_3d;
+use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct};
 use dracostem::image::{LoadOptions, load};
 use dracostem::io::{Format, WriteOptions, write_with};
 use dracostem::mesh::invariants;
@@ -115,8 +114,7 @@ pub fn run(raw: &[String]) -> CliResult {
         cells: &adjacency.cells,
         corners: &adjacency.corners,
     };
-    let tetrahedrize = |points: &[[f64; 3]]| delaunay_3d(points).map(|d| d.tetrahedra);
-    let output_mesh = reconstruct_with(input, &options, &tetrahedrize, &progress);
+    let output_mesh = reconstruct(input, &options, &progress);
     reporter.finish();
     let output_mesh = output_mesh?;
     let mesh = &output_mesh.mesh;
