@@ -1,8 +1,8 @@
 //! The mesh module and the writers on a real pipeline mesh: the Voronoi-Star reconstruction
-//! of a synthetic ball tissue (the draco tests' weighted Voronoi ball). Checks topology and geometry consistency and exact PLY round trips.
+//! of a synthetic ball tissue (the draco tests' weighted Voronoi ball). Checks topology and
+//! geometry consistency and exact PLY round trips.
 
 #[path = "draco_common/mod.rs"]
-#[allow(dead_code, unused_imports)]
 mod draco_common;
 
 use draco_common::{TissueParams, synthetic_tissue};

@@ -341,7 +341,7 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
             seed: values.seed,
             ..DracoOptions::default()
         };
-            let output = reconstruct(input, &draco, &progress)?;
+        let output = reconstruct(input, &draco, &progress)?;
         out.write(mesh_handle(output.mesh));
         Ok(())
     })

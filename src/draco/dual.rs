@@ -241,7 +241,13 @@ pub fn dualize(
             corners,
             options.boundary_shrink,
         );
-        released_corners = release_degenerate_corners(&mut positions, &free, &moved, &faces);
+        let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
+        let shape = DualShape {
+            faces: &faces,
+            face_edges: &face_edges,
+            exterior: closed.exterior,
+        };
+        released_corners = release_degenerate_corners(&mut positions, &free, &moved, &shape);
     }
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
     let cell_count = complex.positions.len() + 1;
@@ -315,24 +321,66 @@ pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32]) -> bool {
     })
 }
 
+/// The interfaces of a dual complex before it is built: vertex cycles and, for each, the
+/// two complex vertices (cells) of its dual edge, the cycle turning counter-clockwise
+/// about the normal out of the first into the second.
+struct DualShape<'a> {
+    faces: &'a [Vec<u32>],
+    face_edges: &'a [[u32; 2]],
+    exterior: u32,
+}
+
+impl DualShape<'_> {
+    /// Signed volume (× 6) of every cell (complex vertex), by star triangulation of its
+    /// interfaces; the exterior's entry is meaningless.
+    fn cell_volumes(&self, positions: &[Vec3]) -> Vec<f64> {
+        let cells = self.face_edges.iter().flatten().max().map_or(0, |&m| m + 1);
+        let mut volumes = vec![0.0; cells as usize];
+        for (cycle, &[a, b]) in self.faces.iter().zip(self.face_edges) {
+            let centre = centroid(cycle.iter().map(|&v| positions[v as usize]));
+            let mut six_v = 0.0;
+            for k in 0..cycle.len() {
+                let p = positions[cycle[k] as usize];
+                let q = positions[cycle[(k + 1) % cycle.len()] as usize];
+                six_v += dot(centre, triangle_cross([0.0; 3], p, q));
+            }
+            volumes[a as usize] += six_v;
+            volumes[b as usize] -= six_v;
+        }
+        volumes
+    }
+
+    /// Indices of the interfaces that bound an inner cell of non-positive volume.
+    fn faces_of_inverted_cells(&self, positions: &[Vec3]) -> Vec<usize> {
+        let volumes = self.cell_volumes(positions);
+        let inverted = |c: u32| c != self.exterior && volumes[c as usize] <= 0.0;
+        (0..self.faces.len())
+            .filter(|&f| self.face_edges[f].iter().any(|&c| inverted(c)))
+            .collect()
+    }
+}
+
 /// The corner constraint can flatten an interface (e.g. two cells touching along a voxel
-/// line only: its dual vertices land on collinear image corners). The constrained vertices
-/// of such interfaces go back to their unconstrained positions, until no interface is
-/// degenerate. Returns the number of vertices released.
+/// line only: its dual vertices land on collinear image corners) or turn a small cell
+/// inside out (its corners lie in another order than its dual vertices). The constrained
+/// vertices of such interfaces and cells go back to their unconstrained positions, until
+/// no interface is degenerate and no cell inverted (or nothing is left to release).
+/// Returns the number of vertices released.
 fn release_degenerate_corners(
     positions: &mut [Vec3],
     free: &[Vec3],
     moved: &[bool],
-    faces: &[Vec<u32>],
+    shape: &DualShape,
 ) -> usize {
     let mut released = vec![false; positions.len()];
     loop {
+        let mut suspects: Vec<usize> = (0..shape.faces.len())
+            .filter(|&f| star_is_degenerate(positions, &shape.faces[f]))
+            .collect();
+        suspects.extend(shape.faces_of_inverted_cells(positions));
         let mut changed = false;
-        for cycle in faces {
-            if !star_is_degenerate(positions, cycle) {
-                continue;
-            }
-            for &v in cycle {
+        for f in suspects {
+            for &v in &shape.faces[f] {
                 let v = v as usize;
                 if moved[v] && !released[v] {
                     released[v] = true;

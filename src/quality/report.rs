@@ -8,6 +8,9 @@ use super::{Estimator, Quality};
 /// Width of the bar column of [`table`], in characters.
 const BAR_WIDTH: usize = 20;
 
+/// Formats one summary cell of the table for one mesh.
+type SummaryCell = fn(&Quality) -> String;
+
 /// A terminal table: one row per estimator (the ten, then the two extra), one value and
 /// bar column per mesh, then the mean and min over the ten, triangles, cells and seconds.
 pub fn table(meshes: &[(&str, &Quality)]) -> String {
@@ -47,7 +50,7 @@ pub fn table(meshes: &[(&str, &Quality)]) -> String {
         "{}",
         "-".repeat(name_width + meshes.len() * (BAR_WIDTH + 10))
     );
-    let rows: [(&str, fn(&Quality) -> String); 5] = [
+    let rows: [(&str, SummaryCell); 5] = [
         ("mean (of the ten)", |q| value_cell(Some(q.mean))),
         ("min (of the ten)", |q| value_cell(Some(q.min))),
         ("triangles", |q| {

@@ -107,7 +107,7 @@ fn skip_ws(b: &[u8], pos: &mut usize) {
 
 fn value(b: &[u8], pos: &mut usize) -> Json {
     skip_ws(b, pos);
-    let v = match b[*pos] {
+    match b[*pos] {
         b'{' => {
             *pos += 1;
             let mut m = BTreeMap::new();
@@ -202,6 +202,5 @@ fn value(b: &[u8], pos: &mut usize) -> Json {
                     .unwrap_or_else(|_| panic!("bad number {text:?}")),
             )
         }
-    };
-    v
+    }
 }

@@ -44,7 +44,7 @@ impl Args {
             };
             let spec = specs
                 .iter()
-                .find(|s| s.name == name || (s.name.len() == 1 && s.name == name))
+                .find(|s| s.name == name)
                 .ok_or_else(|| format!("unknown option `{arg}`"))?;
             if spec.takes_value {
                 let value = match inline {

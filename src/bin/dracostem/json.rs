@@ -156,6 +156,12 @@ impl<T: Into<Json>> From<Vec<T>> for Json {
     }
 }
 
+impl<T: Into<Json>> From<Option<T>> for Json {
+    fn from(v: Option<T>) -> Json {
+        v.map_or(Json::Null, Into::into)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,16 +173,11 @@ mod tests {
             .with("name", "a\"b\n")
             .with("x", 0.5)
             .with("bad", f64::NAN)
+            .with("none", None::<u32>)
             .with("pairs", vec![[1u32, 2], [2, 3]]);
         assert_eq!(
             j.to_text(),
-            r#"{"shape":[2,3,4],"name":"a\"b\n","x":0.5,"bad":null,"pairs":[[1,2],[2,3]]}"#
+            r#"{"shape":[2,3,4],"name":"a\"b\n","x":0.5,"bad":null,"none":null,"pairs":[[1,2],[2,3]]}"#
         );
-    }
-}
-
-impl<T: Into<Json>> From<Option<T>> for Json {
-    fn from(v: Option<T>) -> Json {
-        v.map_or(Json::Null, Into::into)
     }
 }
