@@ -1,0 +1,96 @@
+//! DRACO on the library's own generated tissues (`image::synth`): the hard dome is as hard
+//! for the plain Delaunay of barycenters as real meristems (p194-t2 0.68, seg_2_ok 0.74),
+//! Voronoi-Star stays below 0.80, DRACO-Star beats it and reaches 0.90, and the result does
+//! not depend on the thread count.
+
+mod draco_common;
+
+use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, pairs_of};
+use dracostem::analysis::{AnalysisOptions, analyze};
+use dracostem::complex::check_tetrahedra;
+use dracostem::draco::pipeline::{
+    DracoOptions, DracoOutput, Method, delaunay_complex, reconstruct,
+};
+use dracostem::image::synth::{SynthParams, dome_tissue};
+use dracostem::progress::Progress;
+
+fn synth_tissue(params: &SynthParams) -> Tissue {
+    let volume = dome_tissue(params).unwrap().volume;
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+    Tissue { volume, adjacency }
+}
+
+fn run(tissue: &Tissue, method: Method) -> DracoOutput {
+    let options = DracoOptions {
+        method,
+        ..DracoOptions::default()
+    };
+    reconstruct(tissue.input(), &options, &Progress::none()).unwrap()
+}
+
+/// Jaccard of the plain Delaunay edges of the barycenters against the cell pairs (background
+/// excluded) of the image's 4-label corners: the hardness figure.
+fn delaunay_hardness(tissue: &Tissue) -> f64 {
+    let background = tissue.volume.background();
+    let delaunay = delaunay_complex(&tissue.adjacency.cells, background, 1.0).unwrap();
+    let edges = pairs_of(
+        delaunay
+            .tetrahedra
+            .iter()
+            .map(|t| t.map(|v| delaunay.labels[v as usize])),
+    );
+    let image: std::collections::HashSet<[u32; 2]> =
+        pairs_of(tissue.adjacency.corners.iter().map(|c| c.labels))
+            .into_iter()
+            .filter(|p| !p.contains(&background))
+            .collect();
+    let inter = edges.intersection(&image).count();
+    inter as f64 / (edges.len() + image.len() - inter) as f64
+}
+
+#[test]
+fn hard_synthetic_dome_is_as_hard_as_real_meristems_and_draco_recovers_it() {
+    let tissue = synth_tissue(&SynthParams::hard(1));
+    let cells = tissue.adjacency.cells.len();
+    assert!(cells >= 300, "{cells} cells");
+    let hardness = delaunay_hardness(&tissue);
+    assert!(
+        (0.64..0.78).contains(&hardness),
+        "plain Delaunay recovers {hardness:.3} of the corner cell pairs (real: 0.68-0.74)"
+    );
+    let voronoi = run(&tissue, Method::Voronoi);
+    let draco = run(&tissue, Method::Draco);
+    for out in [&voronoi, &draco] {
+        assert_mesh_valid(&out.mesh);
+        check_tetrahedra(&out.complex.tetrahedra, &out.complex.positions).unwrap();
+        assert!(out.mesh.topology().cell_labels.len() >= cells - 5);
+    }
+    let corners = &tissue.adjacency.corners;
+    let (v, d) = (
+        cell_2_adjacency(&voronoi.mesh, corners),
+        cell_2_adjacency(&draco.mesh, corners),
+    );
+    eprintln!("hardness {hardness:.4}, Voronoi-Star {v:.4}, DRACO-Star {d:.4}");
+    assert!(v < 0.80, "Voronoi-Star cell 2-adjacency {v}");
+    assert!(d > v, "DRACO {d} not above Voronoi {v}");
+    assert!(d >= 0.90, "DRACO-Star cell 2-adjacency {d}");
+}
+
+#[test]
+fn draco_mesh_is_the_same_with_one_or_two_threads() {
+    let tissue = synth_tissue(&SynthParams {
+        seed: 4,
+        ..SynthParams::default()
+    });
+    let with_threads = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| run(&tissue, Method::Draco))
+    };
+    let (one, two) = (with_threads(1), with_threads(2));
+    assert!(one.mesh.triangles.len() > 100);
+    assert_eq!(one.complex, two.complex);
+    assert_eq!(one.mesh, two.mesh);
+}

@@ -1,0 +1,96 @@
+//! Voronoi-Star and DRACO-Star on real meristem segmentations of `$DRACOSTEM_DATA` (default
+//! `../shared/data`; fails when missing): the plain Delaunay of the barycenters recovers the
+//! stated share of the image adjacencies (p194-t2 ≈ 0.68, seg_2_ok ≈ 0.74), both meshes pass
+//! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90.
+
+mod draco_common;
+
+use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, pairs_of};
+use dracostem::analysis::{AnalysisOptions, analyze};
+use dracostem::draco::pipeline::{DracoOptions, Method, delaunay_complex, reconstruct};
+use dracostem::image::{LoadOptions, load};
+use dracostem::progress::Progress;
+use std::collections::HashSet;
+use std::path::PathBuf;
+
+fn data_dir() -> PathBuf {
+    let dir = std::env::var("DRACOSTEM_DATA")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data").into());
+    let dir = PathBuf::from(dir);
+    assert!(
+        dir.is_dir(),
+        "real-data directory {} is missing (set DRACOSTEM_DATA)",
+        dir.display()
+    );
+    dir
+}
+
+fn tissue(relative: &str) -> Tissue {
+    let path = data_dir().join(relative);
+    let volume =
+        load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+    Tissue { volume, adjacency }
+}
+
+fn delaunay_hardness(tissue: &Tissue) -> f64 {
+    let background = tissue.volume.background();
+    let delaunay = delaunay_complex(&tissue.adjacency.cells, background, 1.0).unwrap();
+    let edges = pairs_of(
+        delaunay
+            .tetrahedra
+            .iter()
+            .map(|t| t.map(|v| delaunay.labels[v as usize])),
+    );
+    let image: HashSet<[u32; 2]> = pairs_of(tissue.adjacency.corners.iter().map(|c| c.labels))
+        .into_iter()
+        .filter(|p| !p.contains(&background))
+        .collect();
+    let inter = edges.intersection(&image).count();
+    inter as f64 / (edges.len() + image.len() - inter) as f64
+}
+
+fn check(relative: &str, stated_hardness: f64) {
+    let tissue = tissue(relative);
+    let hardness = delaunay_hardness(&tissue);
+    assert!(
+        (hardness - stated_hardness).abs() < 0.01,
+        "{relative}: plain Delaunay {hardness:.4}, stated {stated_hardness}"
+    );
+    let mut jaccard = Vec::new();
+    for method in [Method::Voronoi, Method::Draco] {
+        let options = DracoOptions {
+            method,
+            ..DracoOptions::default()
+        };
+        let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
+        assert_mesh_valid(&out.mesh);
+        let meshed = out.mesh.topology().cell_labels.len();
+        assert!(
+            meshed as f64 >= 0.98 * tissue.adjacency.cells.len() as f64,
+            "{relative} {method:?}: {meshed} of {} cells meshed",
+            tissue.adjacency.cells.len()
+        );
+        jaccard.push(cell_2_adjacency(&out.mesh, &tissue.adjacency.corners));
+    }
+    let (v, d) = (jaccard[0], jaccard[1]);
+    eprintln!("{relative}: hardness {hardness:.4}, Voronoi-Star {v:.4}, DRACO-Star {d:.4}");
+    assert!(v < 0.80, "{relative}: Voronoi-Star {v}");
+    assert!(
+        d > v && d >= 0.90,
+        "{relative}: DRACO-Star {d}, Voronoi-Star {v}"
+    );
+}
+
+#[test]
+fn seg_2_ok_draco_beats_voronoi() {
+    check("vplants/mars_alt_test/seg_2_ok.inr.gz", 0.74);
+}
+
+#[test]
+fn p194_t2_draco_beats_voronoi() {
+    check(
+        "vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz",
+        0.68,
+    );
+}
