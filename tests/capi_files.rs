@@ -1,6 +1,10 @@
 //! C API image loading: missing files, wrong magic, truncated data, memory limit, a file
 //! written by the library itself, and a real image from `$DRACOSTEM_DATA`.
 
+mod data_common;
+
+use data_common::data_dir;
+
 use dracostem::capi::image::*;
 use dracostem::capi::options::*;
 use dracostem::capi::status::*;
@@ -8,12 +12,6 @@ use dracostem::image::{BufferRef, LabelVolume, LoadOptions};
 use std::ffi::{CStr, CString};
 use std::path::PathBuf;
 use std::ptr;
-
-fn data_dir() -> PathBuf {
-    std::env::var_os("DRACOSTEM_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")))
-}
 
 fn temp_path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("dracostem-capi-{}", std::process::id()));

@@ -5,12 +5,10 @@
 
 mod draco_common;
 
-use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, pairs_of};
+use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardness};
 use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::complex::check_tetrahedra;
-use dracostem::draco::pipeline::{
-    DracoOptions, DracoOutput, Method, delaunay_complex, reconstruct,
-};
+use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, reconstruct};
 use dracostem::image::synth::{SynthParams, dome_tissue};
 use dracostem::progress::Progress;
 
@@ -26,26 +24,6 @@ fn run(tissue: &Tissue, method: Method) -> DracoOutput {
         ..DracoOptions::default()
     };
     reconstruct(tissue.input(), &options, &Progress::none()).unwrap()
-}
-
-/// Jaccard of the plain Delaunay edges of the barycenters against the cell pairs (background
-/// excluded) of the image's 4-label corners: the hardness figure.
-fn delaunay_hardness(tissue: &Tissue) -> f64 {
-    let background = tissue.volume.background();
-    let delaunay = delaunay_complex(&tissue.adjacency.cells, background, 1.0).unwrap();
-    let edges = pairs_of(
-        delaunay
-            .tetrahedra
-            .iter()
-            .map(|t| t.map(|v| delaunay.labels[v as usize])),
-    );
-    let image: std::collections::HashSet<[u32; 2]> =
-        pairs_of(tissue.adjacency.corners.iter().map(|c| c.labels))
-            .into_iter()
-            .filter(|p| !p.contains(&background))
-            .collect();
-    let inter = edges.intersection(&image).count();
-    inter as f64 / (edges.len() + image.len() - inter) as f64
 }
 
 #[test]

@@ -3,22 +3,13 @@
 //! cell-cell pairs, border cells, multi-component labels, background components).
 //! Fails when the data directory is missing.
 
+mod data_common;
+
+use data_common::data_dir;
+
 use dracostem::analysis::{AnalysisOptions, ImageAdjacency, analyze};
 use dracostem::image::{LoadOptions, load};
 use dracostem::progress::Progress;
-use std::path::PathBuf;
-
-fn data_dir() -> PathBuf {
-    let dir = std::env::var("DRACOSTEM_DATA")
-        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data").into());
-    let dir = PathBuf::from(dir);
-    assert!(
-        dir.is_dir(),
-        "real-data directory {} is missing (set DRACOSTEM_DATA)",
-        dir.display()
-    );
-    dir
-}
 
 fn analyze_file(relative: &str, background: u32) -> ImageAdjacency {
     let path = data_dir().join(relative);

@@ -3,27 +3,17 @@
 //! stated share of the image adjacencies (p194-t2 ≈ 0.68, seg_2_ok ≈ 0.74), both meshes pass
 //! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90.
 
+mod data_common;
+
+use data_common::data_dir;
+
 mod draco_common;
 
-use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, pairs_of};
+use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardness};
 use dracostem::analysis::{AnalysisOptions, analyze};
-use dracostem::draco::pipeline::{DracoOptions, Method, delaunay_complex, reconstruct};
+use dracostem::draco::pipeline::{DracoOptions, Method, reconstruct};
 use dracostem::image::{LoadOptions, load};
 use dracostem::progress::Progress;
-use std::collections::HashSet;
-use std::path::PathBuf;
-
-fn data_dir() -> PathBuf {
-    let dir = std::env::var("DRACOSTEM_DATA")
-        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data").into());
-    let dir = PathBuf::from(dir);
-    assert!(
-        dir.is_dir(),
-        "real-data directory {} is missing (set DRACOSTEM_DATA)",
-        dir.display()
-    );
-    dir
-}
 
 fn tissue(relative: &str) -> Tissue {
     let path = data_dir().join(relative);
@@ -31,23 +21,6 @@ fn tissue(relative: &str) -> Tissue {
         load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
     Tissue { volume, adjacency }
-}
-
-fn delaunay_hardness(tissue: &Tissue) -> f64 {
-    let background = tissue.volume.background();
-    let delaunay = delaunay_complex(&tissue.adjacency.cells, background, 1.0).unwrap();
-    let edges = pairs_of(
-        delaunay
-            .tetrahedra
-            .iter()
-            .map(|t| t.map(|v| delaunay.labels[v as usize])),
-    );
-    let image: HashSet<[u32; 2]> = pairs_of(tissue.adjacency.corners.iter().map(|c| c.labels))
-        .into_iter()
-        .filter(|p| !p.contains(&background))
-        .collect();
-    let inter = edges.intersection(&image).count();
-    inter as f64 / (edges.len() + image.len() - inter) as f64
 }
 
 fn check(relative: &str, stated_hardness: f64) {

@@ -8,22 +8,13 @@
 //!
 //! Run: `DRACOSTEM_DATA=/work/shared/data cargo test --test real_data_images`.
 
-use std::path::PathBuf;
+mod data_common;
+
+use data_common::data_dir;
+
 
 use dracostem::image::tiff::{read_tiff, write_tiff};
 use dracostem::image::{LabelData, LabelVolume, LoadOptions, load};
-
-fn data_dir() -> PathBuf {
-    let dir = std::env::var("DRACOSTEM_DATA")
-        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data").to_string());
-    let dir = PathBuf::from(dir);
-    assert!(
-        dir.join("README.md").is_file(),
-        "real data directory {} not found: set DRACOSTEM_DATA to the shared data directory",
-        dir.display()
-    );
-    dir
-}
 
 /// One row of the README's summary table.
 struct Expected {

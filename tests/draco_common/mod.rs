@@ -155,3 +155,25 @@ pub fn assert_mesh_valid(mesh: &TissueMesh) {
         assert!(seen.insert(p.map(f64::to_bits)), "two vertices at {p:?}");
     }
 }
+
+/// Jaccard index of the plain Delaunay edges of the cell barycenters against the cell pairs
+/// (background excluded) of the image's 4-label corners: how hard a tissue is for
+/// Voronoi-like meshing (p194-t2 0.68, seg_2_ok 0.74).
+pub fn delaunay_hardness(tissue: &Tissue) -> f64 {
+    let background = tissue.volume.background();
+    let delaunay =
+        dracostem::draco::pipeline::delaunay_complex(&tissue.adjacency.cells, background, 1.0)
+            .unwrap();
+    let edges = pairs_of(
+        delaunay
+            .tetrahedra
+            .iter()
+            .map(|t| t.map(|v| delaunay.labels[v as usize])),
+    );
+    let image: HashSet<[u32; 2]> = pairs_of(tissue.adjacency.corners.iter().map(|c| c.labels))
+        .into_iter()
+        .filter(|p| !p.contains(&background))
+        .collect();
+    let inter = edges.intersection(&image).count();
+    inter as f64 / (edges.len() + image.len() - inter) as f64
+}
