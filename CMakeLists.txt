@@ -14,6 +14,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 option(DRACOSTEM_BUILD_TESTS "Build the C/C++ tests (ctest)" ON)
+option(DRACOSTEM_REQUIRE_COMPARATORS
+       "Fail at configure time when a comparator library (CGAL) is missing instead of warning" OFF)
 set(DRACOSTEM_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH
     "cargo --target-dir for the release build (pass the crate's target/ to share a build)")
 find_program(DRACOSTEM_CARGO_EXECUTABLE cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)

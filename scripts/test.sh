@@ -51,7 +51,7 @@ command -v ninja >/dev/null && GENERATOR=(-G Ninja)
 step "cmake configure + build ($BUILD_DIR, Release)"
 # Share cargo's target/ so the release library is built once.
 cmake -S . -B "$BUILD_DIR" "${GENERATOR[@]}" -DCMAKE_BUILD_TYPE=Release \
-      -DDRACOSTEM_CARGO_TARGET_DIR="$ROOT/target"
+      -DDRACOSTEM_CARGO_TARGET_DIR="$ROOT/target" -DDRACOSTEM_REQUIRE_COMPARATORS=ON
 cmake --build "$BUILD_DIR" -j2
 step "ctest"
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600

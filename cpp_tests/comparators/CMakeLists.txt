@@ -17,10 +17,14 @@
 #                           by the CLI (`${DRACOSTEM_CLI} info --barycenters OUT.xyz IMAGE`),
 #                           once the CLI has that command; DRACOSTEM_CLI is its path.
 # Requires CGAL (Debian: libcgal-dev); when it is missing the comparison is not configured
-# and a warning says so.
+# and a warning says so, or configuration fails with DRACOSTEM_REQUIRE_COMPARATORS=ON (as
+# scripts/test.sh sets it, so that CI never skips the comparison).
 
 find_package(CGAL QUIET)
 if(NOT CGAL_FOUND)
+  if(DRACOSTEM_REQUIRE_COMPARATORS)
+    message(FATAL_ERROR "CGAL not found (Debian: libcgal-dev) and DRACOSTEM_REQUIRE_COMPARATORS is ON")
+  endif()
   message(WARNING "CGAL not found: the Delaunay cross-check against CGAL is not built")
   return()
 endif()
