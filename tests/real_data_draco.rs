@@ -67,3 +67,32 @@ fn p194_t2_draco_beats_voronoi() {
         0.68,
     );
 }
+
+/// Meshes `relative` with `method`: the mesh passes the invariants; returns the cells meshed.
+fn meshed_cells(relative: &str, method: Method) -> usize {
+    let tissue = tissue(relative);
+    let options = DracoOptions {
+        method,
+        ..DracoOptions::default()
+    };
+    let out = reconstruct(tissue.input(), &options, &Progress::none())
+        .unwrap_or_else(|e| panic!("{relative} {method:?}: {e}"));
+    assert_mesh_valid(&out.mesh);
+    out.mesh.topology().cell_labels.len()
+}
+
+#[test]
+fn eight_bit_recoding_with_disjoint_labels_still_meshes() {
+    // One label on several distant cells: barycenters outside their cells turn some dual
+    // cells inside out, which the dualization repairs.
+    for method in [Method::Voronoi, Method::Draco] {
+        let cells = meshed_cells("draco_stem/8bit_image.inr.gz", method);
+        assert!(cells >= 250, "{method:?}: {cells} of 254 labels meshed");
+    }
+}
+
+#[test]
+fn streaky_fully_tiled_patch_meshes_with_voronoi() {
+    let cells = meshed_cells("derived/sample_patch_label.inr.gz", Method::Voronoi);
+    assert!(cells >= 90, "{cells} of 105 cells meshed");
+}

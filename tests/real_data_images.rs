@@ -12,7 +12,6 @@ mod data_common;
 
 use data_common::data_dir;
 
-
 use dracostem::image::tiff::{read_tiff, write_tiff};
 use dracostem::image::{LabelData, LabelVolume, LoadOptions, load};
 

@@ -78,6 +78,9 @@ pub struct DualComplex {
     /// Dual vertices left at their computed position although they match an image corner,
     /// because the corner would flatten one of their interfaces.
     pub released_corners: usize,
+    /// Dual vertices moved to their safe position (tetrahedron or hull-triangle centroid)
+    /// because a cell around them came out inside out.
+    pub repaired_vertices: usize,
 }
 
 impl DualComplex {
@@ -232,6 +235,12 @@ pub fn dualize(
         })
         .collect();
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
+    let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
+    let shape = DualShape {
+        faces: &faces,
+        face_edges: &face_edges,
+        exterior: closed.exterior,
+    };
     let mut released_corners = 0;
     if options.cell_corner_constraint {
         let free = positions.clone();
@@ -241,14 +250,10 @@ pub fn dualize(
             corners,
             options.boundary_shrink,
         );
-        let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
-        let shape = DualShape {
-            faces: &faces,
-            face_edges: &face_edges,
-            exterior: closed.exterior,
-        };
         released_corners = release_degenerate_corners(&mut positions, &free, &moved, &shape);
     }
+    let safe = safe_positions(&closed, &complex.positions);
+    let repaired_vertices = repair_inverted_cells(&mut positions, &safe, &shape);
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
     let cell_count = complex.positions.len() + 1;
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cell_count];
@@ -269,6 +274,7 @@ pub fn dualize(
         vertex_cells,
         exterior: exterior_label,
         released_corners,
+        repaired_vertices,
     })
 }
 
@@ -391,6 +397,46 @@ fn release_degenerate_corners(
         }
         if !changed {
             return released.iter().filter(|&&r| r).count();
+        }
+    }
+}
+
+/// The fallback position of each dual vertex: the centroid of its tetrahedron, or of its
+/// hull triangle for an exterior tetrahedron. Inside its tetrahedron, every dual vertex
+/// lies in the wedge of its tetrahedron around each of its edges, which keeps the cells
+/// around it right side out in all but degenerate configurations.
+fn safe_positions(closed: &ClosedComplex, positions: &[Vec3]) -> Vec<Vec3> {
+    closed
+        .tetrahedra
+        .iter()
+        .map(|t| {
+            let corners = t.iter().filter(|&&v| v != closed.exterior);
+            centroid(corners.map(|&v| positions[v as usize]))
+        })
+        .collect()
+}
+
+/// Moves the dual vertices of inner cells that came out inside out (non-positive volume:
+/// a barycenter far outside its cell, a multi-component label, the exterior placement on a
+/// concave surface) to their safe positions, until no cell is inverted or nothing is left
+/// to move. Returns the number of vertices moved; a cell still inverted after that is left
+/// for the mesh invariant check to report.
+fn repair_inverted_cells(positions: &mut [Vec3], safe: &[Vec3], shape: &DualShape) -> usize {
+    let mut repaired = vec![false; positions.len()];
+    loop {
+        let mut changed = false;
+        for f in shape.faces_of_inverted_cells(positions) {
+            for &v in &shape.faces[f] {
+                let v = v as usize;
+                if !repaired[v] {
+                    repaired[v] = true;
+                    positions[v] = safe[v];
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return repaired.iter().filter(|&&r| r).count();
         }
     }
 }
