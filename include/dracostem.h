@@ -679,6 +679,71 @@ dracostem_status dracostem_mesh_orient(struct dracostem_mesh *mesh);
 dracostem_status dracostem_mesh_check(const struct dracostem_mesh *mesh);
 
 /**
+ * Borrowed views of the geometry of every cell, in the order of
+ * `dracostem_mesh_cell_labels`: `*volumes` (µm³, enclosed volume of the cell's
+ * outward-oriented surface; negative if it is inward-oriented, see
+ * `dracostem_mesh_orient`), `*areas` (surface area, µm²), `*barycenters` (3 doubles per
+ * cell: the volume centroid x, y, z in µm) and `*neighbor_counts` (number of adjacent
+ * cells, the exterior excluded) each receive `*count` entries. Any of the four may be NULL
+ * when not wanted; `count` may not. Computed on first use; the views stay valid until the
+ * mesh is modified (`dracostem_mesh_orient`) or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_cell_geometry(const struct dracostem_mesh *mesh,
+                                              const double **volumes,
+                                              const double **areas,
+                                              const double **barycenters,
+                                              const uint32_t **neighbor_counts,
+                                              size_t *count);
+
+/**
+ * Borrowed views of the geometry of every wall (the triangles sharing one label pair):
+ * `*labels` receives 2 labels per wall (`[c, exterior]` for an outer wall, else
+ * `[a, b]` with a < b), `*areas` the areas (µm²), `*normals` 3 doubles per wall (the
+ * area-weighted mean unit normal, pointing from the first label into the second) and
+ * `*centres` 3 doubles per wall (area-weighted centre, µm); `*count` walls, as
+ * `wall_count` of `dracostem_mesh_info`. Any array out-param may be NULL when not wanted;
+ * `count` may not. Computed on first use; valid until the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_wall_geometry(const struct dracostem_mesh *mesh,
+                                              const uint32_t **labels,
+                                              const double **areas,
+                                              const double **normals,
+                                              const double **centres,
+                                              size_t *count);
+
+/**
+ * Borrowed views of the curvature of the outer tissue surface (the triangles touching the
+ * exterior) at each of its `*count` vertices: `*vertices` (mesh vertex indices,
+ * ascending), `*normals` (3 doubles per vertex, unit outward normal), `*mean` (mean
+ * curvature (k1 + k2)/2, 1/µm), `*gaussian` (k1·k2, 1/µm²), `*principal_curvatures` (2
+ * doubles per vertex: k1 ≥ k2) and `*principal_directions` (6 doubles per vertex: the unit
+ * tangent directions d1 of k1 then d2 = normal × d1). Convex regions have positive
+ * curvature (a sphere of radius R: k1 = k2 = 1/R). Estimated per vertex from per-face
+ * curvature tensors (Rusinkiewicz 2004). Any array out-param may be NULL when not wanted;
+ * `count` may not. Computed on first use; valid until the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_surface_curvature(const struct dracostem_mesh *mesh,
+                                                  const uint32_t **vertices,
+                                                  const double **normals,
+                                                  const double **mean,
+                                                  const double **gaussian,
+                                                  const double **principal_curvatures,
+                                                  const double **principal_directions,
+                                                  size_t *count);
+
+/**
  * Attaches (or extends) the user per-cell values called `name` (ASCII letter or '_',
  * then letters, digits, '_'): `values[i]` for cell `labels[i]`, `count` of them. They are
  * written by the formats that carry cell data (PLY, VTU); cells without a value get NaN.

@@ -1,11 +1,14 @@
 //! `dracostem_mesh`: a triangle mesh of cell walls (from the pipeline or from caller
-//! arrays), its borrowed array views, derived topology counts, user per-cell values and
-//! file output.
+//! arrays), its borrowed array views, derived topology counts, geometric properties (per
+//! cell, per wall, outer-surface curvature per vertex), user per-cell values and file
+//! output.
 
 use super::ffi::{self, CallResult, Failure, HandleType};
 use super::options::dracostem_options;
 use super::status::dracostem_status;
 use crate::io::{self, Format, WriteOptions};
+use crate::mesh::curvature::outer_surface_curvature;
+use crate::mesh::properties::{cell_geometry, wall_geometry};
 use crate::mesh::{CellProperties, TissueMesh, Topology, invariants};
 use std::ffi::c_char;
 use std::path::Path;
@@ -25,6 +28,12 @@ pub(crate) struct MeshValue {
     pub mesh: TissueMesh,
     /// Derived topology, computed on first use and dropped when the mesh changes.
     topology: OnceLock<Topology>,
+    /// Per-cell geometry arrays behind `dracostem_mesh_cell_geometry` (as `topology`).
+    cells: OnceLock<CellArrays>,
+    /// Per-wall geometry arrays behind `dracostem_mesh_wall_geometry` (as `topology`).
+    walls: OnceLock<WallArrays>,
+    /// Outer-surface curvature arrays behind `dracostem_mesh_surface_curvature`.
+    curvature: OnceLock<CurvatureArrays>,
     /// User per-cell values written with the mesh.
     pub properties: CellProperties,
 }
@@ -35,6 +44,9 @@ impl MeshValue {
         MeshValue {
             mesh,
             topology: OnceLock::new(),
+            cells: OnceLock::new(),
+            walls: OnceLock::new(),
+            curvature: OnceLock::new(),
             properties: CellProperties::new(),
         }
     }
@@ -42,6 +54,117 @@ impl MeshValue {
     /// The derived topology (computed once).
     pub fn topology(&self) -> &Topology {
         self.topology.get_or_init(|| self.mesh.topology())
+    }
+
+    /// Replaces the mesh arrays and drops every cached derived value (the user values stay).
+    fn replace_mesh(&mut self, mesh: TissueMesh) {
+        self.mesh = mesh;
+        self.topology = OnceLock::new();
+        self.cells = OnceLock::new();
+        self.walls = OnceLock::new();
+        self.curvature = OnceLock::new();
+    }
+
+    /// The per-cell geometry arrays (computed once).
+    fn cell_arrays(&self) -> &CellArrays {
+        self.cells
+            .get_or_init(|| CellArrays::new(&self.mesh, self.topology()))
+    }
+
+    /// The per-wall geometry arrays (computed once).
+    fn wall_arrays(&self) -> &WallArrays {
+        self.walls
+            .get_or_init(|| WallArrays::new(&self.mesh, self.topology()))
+    }
+
+    /// The outer-surface curvature arrays (computed once).
+    fn curvature_arrays(&self) -> &CurvatureArrays {
+        self.curvature
+            .get_or_init(|| CurvatureArrays::new(&self.mesh, self.topology()))
+    }
+}
+
+/// Per-cell geometry as flat arrays, in the order of the cell labels.
+struct CellArrays {
+    /// Enclosed volumes, µm³.
+    volumes: Vec<f64>,
+    /// Surface areas, µm².
+    areas: Vec<f64>,
+    /// Volume centroids, 3 per cell, µm.
+    barycenters: Vec<f64>,
+    /// Numbers of neighbouring cells (exterior excluded).
+    neighbor_counts: Vec<u32>,
+}
+
+impl CellArrays {
+    fn new(mesh: &TissueMesh, topo: &Topology) -> Self {
+        let cells = cell_geometry(mesh, topo);
+        CellArrays {
+            volumes: cells.iter().map(|c| c.volume).collect(),
+            areas: cells.iter().map(|c| c.area).collect(),
+            barycenters: cells.iter().flat_map(|c| c.barycenter).collect(),
+            neighbor_counts: cells
+                .iter()
+                .map(|c| u32::try_from(c.neighbors).unwrap_or(u32::MAX))
+                .collect(),
+        }
+    }
+}
+
+/// Per-wall geometry as flat arrays, in the order of the topology's walls.
+struct WallArrays {
+    /// Label pairs, 2 per wall.
+    labels: Vec<u32>,
+    /// Areas, µm².
+    areas: Vec<f64>,
+    /// Unit normals, 3 per wall, from the first label into the second.
+    normals: Vec<f64>,
+    /// Area-weighted centres, 3 per wall, µm.
+    centres: Vec<f64>,
+}
+
+impl WallArrays {
+    fn new(mesh: &TissueMesh, topo: &Topology) -> Self {
+        let walls = wall_geometry(mesh, topo);
+        WallArrays {
+            labels: walls.iter().flat_map(|w| w.labels).collect(),
+            areas: walls.iter().map(|w| w.area).collect(),
+            normals: walls.iter().flat_map(|w| w.normal).collect(),
+            centres: walls.iter().flat_map(|w| w.centre).collect(),
+        }
+    }
+}
+
+/// Outer-surface curvature as flat arrays, one entry per surface vertex.
+struct CurvatureArrays {
+    /// Mesh vertex indices, ascending.
+    vertices: Vec<u32>,
+    /// Unit outward normals, 3 per vertex.
+    normals: Vec<f64>,
+    /// Mean curvatures (k1 + k2) / 2, 1/µm.
+    mean: Vec<f64>,
+    /// Gaussian curvatures k1·k2, 1/µm².
+    gaussian: Vec<f64>,
+    /// Principal curvatures (k1, k2), k1 ≥ k2, 2 per vertex, 1/µm.
+    principal: Vec<f64>,
+    /// Principal directions (d1, d2), 6 per vertex, unit tangents.
+    directions: Vec<f64>,
+}
+
+impl CurvatureArrays {
+    fn new(mesh: &TissueMesh, topo: &Topology) -> Self {
+        let c = outer_surface_curvature(mesh, topo);
+        let n = c.vertices.len();
+        CurvatureArrays {
+            normals: c.normals.as_flattened().to_vec(),
+            mean: (0..n).map(|i| c.mean(i)).collect(),
+            gaussian: (0..n).map(|i| c.gaussian(i)).collect(),
+            principal: (0..n).flat_map(|i| [c.k1[i], c.k2[i]]).collect(),
+            directions: (0..n)
+                .flat_map(|i| c.direction1[i].into_iter().chain(c.direction2[i]))
+                .collect(),
+            vertices: c.vertices,
+        }
     }
 }
 
@@ -319,8 +442,7 @@ pub unsafe extern "C" fn dracostem_mesh_orient(mesh: *mut dracostem_mesh) -> dra
         let value = sinks.subject_mut(ffi::handle_mut(mesh, "mesh")?);
         let mut oriented = value.mesh.clone();
         oriented.orient_cells()?;
-        value.mesh = oriented;
-        value.topology = OnceLock::new();
+        value.replace_mesh(oriented);
         Ok(())
     })
 }
@@ -336,6 +458,117 @@ pub unsafe extern "C" fn dracostem_mesh_check(mesh: *const dracostem_mesh) -> dr
     ffi::call("dracostem_mesh_check", |sinks| {
         let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         Ok(invariants::check(&value.mesh)?)
+    })
+}
+
+/// Writes the optional borrowed view `data` to `*ptr` (NULL `ptr`: not wanted).
+fn optional_view<T>(ptr: *mut *const T, data: &[T]) {
+    ffi::write_optional(ptr, data.as_ptr());
+}
+
+/// Borrowed views of the geometry of every cell, in the order of
+/// `dracostem_mesh_cell_labels`: `*volumes` (µm³, enclosed volume of the cell's
+/// outward-oriented surface; negative if it is inward-oriented, see
+/// `dracostem_mesh_orient`), `*areas` (surface area, µm²), `*barycenters` (3 doubles per
+/// cell: the volume centroid x, y, z in µm) and `*neighbor_counts` (number of adjacent
+/// cells, the exterior excluded) each receive `*count` entries. Any of the four may be NULL
+/// when not wanted; `count` may not. Computed on first use; the views stay valid until the
+/// mesh is modified (`dracostem_mesh_orient`) or freed.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+/// writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_cell_geometry(
+    mesh: *const dracostem_mesh,
+    volumes: *mut *const f64,
+    areas: *mut *const f64,
+    barycenters: *mut *const f64,
+    neighbor_counts: *mut *const u32,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_cell_geometry", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let count = ffi::Out::new(count, "count")?;
+        let cells = value.cell_arrays();
+        optional_view(volumes, &cells.volumes);
+        optional_view(areas, &cells.areas);
+        optional_view(barycenters, &cells.barycenters);
+        optional_view(neighbor_counts, &cells.neighbor_counts);
+        count.write(cells.volumes.len());
+        Ok(())
+    })
+}
+
+/// Borrowed views of the geometry of every wall (the triangles sharing one label pair):
+/// `*labels` receives 2 labels per wall (`[c, exterior]` for an outer wall, else
+/// `[a, b]` with a < b), `*areas` the areas (µm²), `*normals` 3 doubles per wall (the
+/// area-weighted mean unit normal, pointing from the first label into the second) and
+/// `*centres` 3 doubles per wall (area-weighted centre, µm); `*count` walls, as
+/// `wall_count` of `dracostem_mesh_info`. Any array out-param may be NULL when not wanted;
+/// `count` may not. Computed on first use; valid until the mesh is modified or freed.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+/// writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_wall_geometry(
+    mesh: *const dracostem_mesh,
+    labels: *mut *const u32,
+    areas: *mut *const f64,
+    normals: *mut *const f64,
+    centres: *mut *const f64,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_wall_geometry", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let count = ffi::Out::new(count, "count")?;
+        let walls = value.wall_arrays();
+        optional_view(labels, &walls.labels);
+        optional_view(areas, &walls.areas);
+        optional_view(normals, &walls.normals);
+        optional_view(centres, &walls.centres);
+        count.write(walls.areas.len());
+        Ok(())
+    })
+}
+
+/// Borrowed views of the curvature of the outer tissue surface (the triangles touching the
+/// exterior) at each of its `*count` vertices: `*vertices` (mesh vertex indices,
+/// ascending), `*normals` (3 doubles per vertex, unit outward normal), `*mean` (mean
+/// curvature (k1 + k2)/2, 1/µm), `*gaussian` (k1·k2, 1/µm²), `*principal_curvatures` (2
+/// doubles per vertex: k1 ≥ k2) and `*principal_directions` (6 doubles per vertex: the unit
+/// tangent directions d1 of k1 then d2 = normal × d1). Convex regions have positive
+/// curvature (a sphere of radius R: k1 = k2 = 1/R). Estimated per vertex from per-face
+/// curvature tensors (Rusinkiewicz 2004). Any array out-param may be NULL when not wanted;
+/// `count` may not. Computed on first use; valid until the mesh is modified or freed.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+/// writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_surface_curvature(
+    mesh: *const dracostem_mesh,
+    vertices: *mut *const u32,
+    normals: *mut *const f64,
+    mean: *mut *const f64,
+    gaussian: *mut *const f64,
+    principal_curvatures: *mut *const f64,
+    principal_directions: *mut *const f64,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_surface_curvature", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let count = ffi::Out::new(count, "count")?;
+        let c = value.curvature_arrays();
+        optional_view(vertices, &c.vertices);
+        optional_view(normals, &c.normals);
+        optional_view(mean, &c.mean);
+        optional_view(gaussian, &c.gaussian);
+        optional_view(principal_curvatures, &c.principal);
+        optional_view(principal_directions, &c.directions);
+        count.write(c.vertices.len());
+        Ok(())
     })
 }
 
