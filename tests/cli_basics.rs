@@ -19,6 +19,60 @@ fn version_and_help() {
 }
 
 #[test]
+fn help_lists_every_option_of_every_command() {
+    let options: [(&str, &[&str]); 4] = [
+        (
+            "info",
+            &["--demo", "--json", "--background", "--barycenters"],
+        ),
+        (
+            "synth",
+            &[
+                "-o",
+                "--seed",
+                "--preset",
+                "--shape",
+                "--voxel-size",
+                "--cell-size",
+                "--weight-spread",
+                "--anisotropy",
+                "--warp",
+                "--base-z",
+            ],
+        ),
+        (
+            "mesh",
+            &[
+                "-o",
+                "--demo",
+                "--method",
+                "--triangulation",
+                "--seed",
+                "--background",
+                "--ascii",
+                "--json",
+                "--report",
+            ],
+        ),
+        ("quality", &["--json", "--background", "--report"]),
+    ];
+    let full = run_ok(&["--help"]);
+    for (command, names) in options {
+        let section = &full[full
+            .find(&format!("options of `dracostem {command}`"))
+            .unwrap_or_else(|| panic!("no {command} section in\n{full}"))..];
+        let own = [run_ok(&["help", command]), run_ok(&[command, "--help"])];
+        assert_eq!(own[0], own[1]);
+        assert_eq!(run_ok(&[command, "-h"]), own[0]);
+        for name in names {
+            let listed = |text: &str| text.lines().any(|l| l.trim_start().starts_with(name));
+            assert!(listed(section), "{command} {name} in dracostem --help");
+            assert!(listed(&own[0]), "{command} {name} in its help");
+        }
+    }
+}
+
+#[test]
 fn usage_errors_exit_2_with_a_message() {
     for args in [
         &[][..],

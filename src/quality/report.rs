@@ -1,5 +1,6 @@
-//! Quality reports: a terminal table, a JSON object and an SVG spider plot of the ten
-//! estimators with several meshes overlaid (as the paper's Figure 11).
+//! Quality reports: a terminal table, a JSON object (or an array of named objects) and an
+//! SVG spider plot of the ten estimators with several meshes overlaid (as the paper's
+//! Figure 11).
 
 use std::fmt::Write;
 
@@ -68,7 +69,14 @@ pub fn table(meshes: &[(&str, &Quality)]) -> String {
         }
         out.push('\n');
     }
-    out
+    trim_line_ends(&out)
+}
+
+/// `text` without the padding at the end of its lines.
+fn trim_line_ends(text: &str) -> String {
+    text.lines()
+        .map(|l| l.trim_end().to_string() + "\n")
+        .collect()
 }
 
 fn value_cell(value: Option<f64>) -> String {
@@ -107,6 +115,17 @@ pub fn json(quality: &Quality) -> String {
         quality.overlap_voxels
     );
     out
+}
+
+/// Like [`json`] with a first key `"mesh"` holding `name`.
+pub fn json_named(name: &str, quality: &Quality) -> String {
+    format!("{{\"mesh\": {}, {}", json_string(name), &json(quality)[1..])
+}
+
+/// A JSON array of [`json_named`] objects, one per mesh, in order.
+pub fn json_list(meshes: &[(&str, &Quality)]) -> String {
+    let items: Vec<String> = meshes.iter().map(|(n, q)| json_named(n, q)).collect();
+    format!("[{}]", items.join(", "))
 }
 
 /// A JSON number, or `null` for a missing or non-finite value.
@@ -357,6 +376,23 @@ mod tests {
         assert!(j.starts_with('{') && j.ends_with('}'));
         assert_eq!(j.matches(':').count(), 12 + 6);
         assert_eq!(json_string("a\"b\\c\n\u{1}"), "\"a\\\"b\\\\c\\n\\u0001\"");
+    }
+
+    #[test]
+    fn named_objects_and_lists() {
+        let a = sample([0.5; 12]);
+        let b = sample([0.25; 12]);
+        let one = json_named("a \"x\".ply", &a);
+        assert!(one.starts_with("{\"mesh\": \"a \\\"x\\\".ply\", \"cell_convexity\": 0.5,"));
+        assert_eq!(
+            &one[one.find("\"cell_convexity\"").unwrap()..],
+            &json(&a)[1..]
+        );
+        let list = json_list(&[("a", &a), ("b", &b)]);
+        assert!(list.starts_with("[{\"mesh\": \"a\", ") && list.ends_with("}]"));
+        assert_eq!(list.matches("\"mesh\"").count(), 2);
+        assert!(list.contains("}, {\"mesh\": \"b\", \"cell_convexity\": 0.25,"));
+        assert_eq!(json_list(&[]), "[]");
     }
 
     #[test]

@@ -106,6 +106,23 @@ fn short_name(arg: &str) -> Option<&str> {
     (rest.len() == 1 && rest != "-").then_some(rest)
 }
 
+/// The placeholder of the value of option `name` in the help.
+fn metavar(name: &str) -> &'static str {
+    match name {
+        "o" | "barycenters" => "FILE",
+        "report" => "DIR",
+        "seed" => "N",
+        "background" => "LABEL",
+        "method" => "voronoi|draco",
+        "triangulation" => "star|cdt",
+        "preset" => "default|hard",
+        "shape" => "NX,NY,NZ",
+        "anisotropy" => "AX,AY,AZ",
+        "voxel-size" | "cell-size" | "warp" => "UM",
+        _ => "X",
+    }
+}
+
 /// Formats `specs` as help lines.
 pub fn help_lines(specs: &[OptSpec]) -> String {
     specs
@@ -117,11 +134,11 @@ pub fn help_lines(specs: &[OptSpec]) -> String {
                 format!("--{}", s.name)
             };
             let name = if s.takes_value {
-                format!("{name} VALUE")
+                format!("{name} {}", metavar(s.name))
             } else {
                 name
             };
-            format!("  {name:<26} {}\n", s.help)
+            format!("  {name:<28} {}\n", s.help)
         })
         .collect()
 }

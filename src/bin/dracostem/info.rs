@@ -11,7 +11,8 @@ use dracostem::progress::Progress;
 use std::io::Write;
 use std::path::Path;
 
-const SPECS: &[OptSpec] = &[
+/// The options of `info`.
+pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "demo",
         takes_value: false,

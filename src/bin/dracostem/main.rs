@@ -18,14 +18,32 @@ dracostem — DRACO-STEM meshes of plant tissue from segmented 3D cell-label ima
 usage:
   dracostem info IMAGE|--demo [--json] [--background N] [--barycenters FILE.xyz]
   dracostem synth [--seed N] [--preset default|hard] [knobs...] -o OUT.tif
-  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco] [--json] [--report DIR] [--ascii]
-  dracostem quality MESH.ply IMAGE [--json] [--report DIR]
-  dracostem help [COMMAND]
+  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco] [--triangulation star|cdt]
+                 [--seed N] [--json] [--report DIR] [--ascii]
+  dracostem quality MESH.ply [MESH.ply...] IMAGE [--json] [--report DIR]
+  dracostem help [COMMAND]      (or dracostem COMMAND --help)
   dracostem --version
 
 IMAGE: .inr, .inr.gz or .tif/.tiff label image (recognised by content).
-Run `dracostem help COMMAND` for the options of a command.
 ";
+
+/// The commands with their option lists, in the order of the usage text.
+const COMMANDS: [(&str, &[args::OptSpec]); 4] = [
+    ("info", info::SPECS),
+    ("synth", synth::SPECS),
+    ("mesh", mesh::SPECS),
+    ("quality", quality::SPECS),
+];
+
+/// The usage text followed by the options of every command.
+fn full_usage() -> String {
+    let mut text = USAGE.to_string();
+    for (name, specs) in COMMANDS {
+        text.push_str(&format!("\noptions of `dracostem {name}`:\n"));
+        text.push_str(&args::help_lines(specs));
+    }
+    text
+}
 
 /// A failure of a command: a message and the process exit code.
 pub struct CliError {
@@ -65,7 +83,7 @@ pub type CliResult = Result<(), CliError>;
 
 fn help(command: Option<&str>) -> CliResult {
     match command {
-        None => print!("{USAGE}"),
+        None => print!("{}", full_usage()),
         Some("info") => print!("{}", info::help()),
         Some("synth") => print!("{}", synth::help()),
         Some("mesh") => print!("{}", mesh::help()),
@@ -80,6 +98,10 @@ fn run(argv: &[String]) -> CliResult {
         return Err(CliError::usage("no command given (try `dracostem help`)"));
     };
     let rest = &argv[1..];
+    let wants_help = rest.iter().any(|a| a == "--help" || a == "-h");
+    if wants_help && COMMANDS.iter().any(|(name, _)| name == command) {
+        return help(Some(command));
+    }
     match command.as_str() {
         "info" => info::run(rest),
         "synth" => synth::run(rest),

@@ -8,13 +8,15 @@ use crate::progress::{TerminalProgress, timed};
 use crate::{CliError, CliResult, demo, quality};
 use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct};
+use dracostem::draco::triangulate::InterfaceTriangulation;
 use dracostem::image::{LoadOptions, load};
 use dracostem::io::{Format, WriteOptions, write_with};
 use dracostem::mesh::invariants;
 use dracostem::progress::Progress;
 use std::path::Path;
 
-const SPECS: &[OptSpec] = &[
+/// The options of `mesh`.
+pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "o",
         takes_value: true,
@@ -29,6 +31,11 @@ const SPECS: &[OptSpec] = &[
         name: "method",
         takes_value: true,
         help: "voronoi or draco (default voronoi)",
+    },
+    OptSpec {
+        name: "triangulation",
+        takes_value: true,
+        help: "wall polygons: star (centre vertex, default) or cdt (constrained Delaunay)",
     },
     OptSpec {
         name: "seed",
@@ -61,7 +68,8 @@ const SPECS: &[OptSpec] = &[
 pub fn help() -> String {
     format!(
         "usage: dracostem mesh IMAGE|--demo -o OUT.ply [options]\n\n\
-         Meshes the cell walls of a label image (Voronoi-Star or DRACO-Star).\n\n{}",
+         Meshes the cell walls of a label image (Voronoi-Star or DRACO-Star; with\n\
+         --triangulation cdt, Voronoi-CDT or DRACO-CDT).\n\n{}",
         help_lines(SPECS)
     )
 }
@@ -72,6 +80,16 @@ fn method(args: &Args) -> Result<Method, CliError> {
         "draco" => Ok(Method::Draco),
         other => Err(CliError::usage(format!(
             "--method: `{other}` is not voronoi or draco"
+        ))),
+    }
+}
+
+fn triangulation(args: &Args) -> Result<InterfaceTriangulation, CliError> {
+    match args.value("triangulation").unwrap_or("star") {
+        "star" => Ok(InterfaceTriangulation::Star),
+        "cdt" => Ok(InterfaceTriangulation::Delaunay),
+        other => Err(CliError::usage(format!(
+            "--triangulation: `{other}` is not star or cdt"
         ))),
     }
 }
@@ -106,6 +124,7 @@ pub fn run(raw: &[String]) -> CliResult {
     let adjacency = adjacency?;
     let options = DracoOptions {
         method: method(&args)?,
+        triangulation: triangulation(&args)?,
         seed,
         ..DracoOptions::default()
     };
@@ -128,7 +147,10 @@ pub fn run(raw: &[String]) -> CliResult {
         (r?, s)
     };
     if let Some(dir) = args.value("report") {
-        quality::write_report(mesh, &volume, &adjacency, Path::new(dir))?;
+        let name = output
+            .file_name()
+            .map_or_else(|| "mesh".into(), |n| n.to_string_lossy());
+        quality::write_report(&name, mesh, &volume, &adjacency, Path::new(dir))?;
     }
     let topo = mesh.topology();
     let t = &output_mesh.timings;
@@ -149,6 +171,14 @@ pub fn run(raw: &[String]) -> CliResult {
                 "draco"
             } else {
                 "voronoi"
+            },
+        )
+        .with(
+            "triangulation",
+            if options.triangulation == InterfaceTriangulation::Delaunay {
+                "cdt"
+            } else {
+                "star"
             },
         )
         .with("image_cells", adjacency.cells.len())

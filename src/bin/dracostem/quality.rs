@@ -1,8 +1,10 @@
-//! `dracostem quality MESH IMAGE`: the paper's quality estimators of a PLY mesh against a
-//! label image, as a table or one JSON object; `--report DIR` writes the table, JSON and
-//! SVG spider plot.
+//! `dracostem quality MESH [MESH...] IMAGE`: the paper's quality estimators of one or more
+//! PLY meshes against one label image, as a table with a column per mesh or as JSON (one
+//! object for one mesh, an array of named objects for several); `--report DIR` writes the
+//! table, the JSON and the SVG spider plot with every mesh overlaid.
 
 use crate::args::{Args, OptSpec, help_lines};
+use crate::progress::TerminalProgress;
 use crate::{CliError, CliResult};
 use dracostem::analysis::{AnalysisOptions, ImageAdjacency, analyze};
 use dracostem::image::{LabelVolume, LoadOptions, load};
@@ -13,16 +15,17 @@ use dracostem::quality::report;
 use dracostem::quality::{ImageReference, Quality, QualityOptions, compute_with_reference};
 use std::path::Path;
 
-const SPECS: &[OptSpec] = &[
+/// The options of `quality`.
+pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "json",
         takes_value: false,
-        help: "print one JSON object instead of the table",
+        help: "print JSON (an object; an array of objects with \"mesh\" for several)",
     },
     OptSpec {
         name: "background",
         takes_value: true,
-        help: "background label (default 1)",
+        help: "background label of the image (default 1)",
     },
     OptSpec {
         name: "report",
@@ -34,8 +37,10 @@ const SPECS: &[OptSpec] = &[
 /// The help text of `quality`.
 pub fn help() -> String {
     format!(
-        "usage: dracostem quality MESH.ply IMAGE [options]\n\n\
-         Scores a wall mesh with the paper's estimators against the label image.\n\n{}",
+        "usage: dracostem quality MESH.ply [MESH.ply...] IMAGE [options]\n\n\
+         Scores one or more wall meshes with the paper's estimators against one label\n\
+         image; several meshes get a column each in the table and are overlaid in the\n\
+         spider plot of --report.\n\n{}",
         help_lines(SPECS)
     )
 }
@@ -58,52 +63,127 @@ fn compute(
 }
 
 /// Computes the quality of `mesh` and writes quality.txt, quality.json and quality.svg
-/// into `dir` (created if needed).
+/// into `dir` (created if needed), the mesh called `name`.
 pub fn write_report(
+    name: &str,
     mesh: &TissueMesh,
     volume: &LabelVolume,
     adjacency: &ImageAdjacency,
     dir: &Path,
 ) -> CliResult {
     let quality = compute(mesh, volume, adjacency)?;
-    save_report(&quality, dir)
+    save_report(&[(name, &quality)], dir)
 }
 
-fn save_report(quality: &Quality, dir: &Path) -> CliResult {
+/// The JSON of the scores: one object for one mesh, else an array.
+fn json_text(named: &[(&str, &Quality)]) -> String {
+    match named {
+        [(name, quality)] => report::json_named(name, quality),
+        _ => report::json_list(named),
+    }
+}
+
+fn save_report(named: &[(&str, &Quality)], dir: &Path) -> CliResult {
     let io = |e: std::io::Error| CliError {
         message: format!("{}: {e}", dir.display()),
         code: 1,
     };
     std::fs::create_dir_all(dir).map_err(io)?;
-    let named = [("mesh", quality)];
-    std::fs::write(dir.join("quality.txt"), report::table(&named)).map_err(io)?;
-    std::fs::write(dir.join("quality.json"), report::json(quality)).map_err(io)?;
-    std::fs::write(dir.join("quality.svg"), report::spider_svg(&named)).map_err(io)?;
+    std::fs::write(dir.join("quality.txt"), report::table(named)).map_err(io)?;
+    std::fs::write(dir.join("quality.json"), json_text(named) + "\n").map_err(io)?;
+    std::fs::write(dir.join("quality.svg"), report::spider_svg(named)).map_err(io)?;
     Ok(())
+}
+
+/// Short names of the meshes: their file names, or the paths as given when two file
+/// names are the same.
+fn mesh_names(paths: &[String]) -> Vec<String> {
+    let file_name = |p: &String| {
+        Path::new(p)
+            .file_name()
+            .map_or_else(|| p.clone(), |n| n.to_string_lossy().into_owned())
+    };
+    let short: Vec<String> = paths.iter().map(file_name).collect();
+    let unique = short
+        .iter()
+        .enumerate()
+        .all(|(i, n)| !short[..i].contains(n));
+    if unique { short } else { paths.to_vec() }
+}
+
+/// Loads and analyses the image (progress on a terminal).
+fn reference(path: &str, args: &Args) -> Result<(LabelVolume, ImageAdjacency), CliError> {
+    let mut load_options = LoadOptions::default();
+    if let Some(bg) = args.parsed::<u32>("background")? {
+        load_options.background = bg;
+    }
+    let volume = load(path, &load_options)?;
+    let reporter = TerminalProgress::new();
+    let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
+    let adjacency = analyze(
+        &volume,
+        &AnalysisOptions::default(),
+        &Progress::new(&callback),
+    );
+    reporter.finish();
+    Ok((volume, adjacency?))
 }
 
 /// Runs `quality` with the arguments after the command name.
 pub fn run(raw: &[String]) -> CliResult {
     let args = Args::parse(raw, SPECS)?;
-    args.expect_positional(&["MESH", "IMAGE"])?;
-    let mut load_options = LoadOptions::default();
-    if let Some(bg) = args.parsed::<u32>("background")? {
-        load_options.background = bg;
+    let Some((image, mesh_paths)) = args.positional.split_last().filter(|(_, m)| !m.is_empty())
+    else {
+        return Err(CliError::usage(format!(
+            "expected MESH [MESH...] IMAGE, got {} argument(s)",
+            args.positional.len()
+        )));
+    };
+    let meshes = mesh_paths
+        .iter()
+        .map(|p| read_ply(Path::new(p)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (volume, adjacency) = reference(image, &args)?;
+    let mut qualities = Vec::with_capacity(meshes.len());
+    for (mesh, path) in meshes.iter().zip(mesh_paths) {
+        let q = compute(mesh, &volume, &adjacency).map_err(|e| CliError {
+            message: format!("mesh {path}: {}", e.message),
+            code: e.code,
+        })?;
+        qualities.push(q);
     }
-    let mesh = read_ply(Path::new(&args.positional[0]))?;
-    let volume = load(&args.positional[1], &load_options)?;
-    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none())?;
-    let quality = compute(&mesh, &volume, &adjacency)?;
+    let names = mesh_names(mesh_paths);
+    let named: Vec<(&str, &Quality)> = names.iter().map(String::as_str).zip(&qualities).collect();
     if let Some(dir) = args.value("report") {
-        save_report(&quality, Path::new(dir))?;
+        save_report(&named, Path::new(dir))?;
     }
     if args.flag("json") {
-        println!("{}", report::json(&quality));
+        println!("{}", json_text(&named));
     } else {
-        print!(
-            "{}",
-            report::table(&[(args.positional[0].as_str(), &quality)])
+        println!(
+            "image {image}: {} cells; {} mesh(es)\n",
+            adjacency.cells.len(),
+            named.len()
         );
+        print!("{}", report::table(&named));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_file_names_unless_they_clash() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        assert_eq!(
+            mesh_names(&s(&["a/voronoi.ply", "b/draco.ply"])),
+            s(&["voronoi.ply", "draco.ply"])
+        );
+        assert_eq!(
+            mesh_names(&s(&["a/m.ply", "b/m.ply"])),
+            s(&["a/m.ply", "b/m.ply"])
+        );
+    }
 }

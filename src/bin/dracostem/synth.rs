@@ -8,7 +8,8 @@ use dracostem::image::synth::{SynthParams, dome_tissue};
 use dracostem::image::tiff::write_tiff;
 use std::path::Path;
 
-const SPECS: &[OptSpec] = &[
+/// The options of `synth`.
+pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "o",
         takes_value: true,
