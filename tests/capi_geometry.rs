@@ -530,3 +530,53 @@ fn user_cell_values_go_into_vtu_and_ply() {
     let _ = std::fs::remove_dir_all(&dir);
     unsafe { dracostem_mesh_free(mesh) };
 }
+
+#[test]
+fn l_shaped_cells_on_a_subdivided_mesh() {
+    // Blocks (i, j): cell 2 = (0,0), (1,0), (0,1) (an L), cell 3 = (2,0), cell 4 = (1,1),
+    // (2,1); every block face split into 3 × 3 squares.
+    let mut b = box_blocks();
+    b.labels = vec![2, 2, 3, 2, 4, 4];
+    let mesh = dracostem::quality::blocks::block_mesh_subdivided(&b, 3);
+    let h = handle(&mesh);
+    assert_eq!(unsafe { dracostem_mesh_check(h) }, dracostem_status::Ok);
+    assert_eq!(cell_labels(h), [2, 3, 4]);
+    let dz = Z[1] - Z[0];
+    let dx = |i: usize| X[i + 1] - X[i];
+    let dy = |j: usize| Y[j + 1] - Y[j];
+    let block = |i: usize, j: usize| dx(i) * dy(j) * dz;
+    let cells = cell_geometry(h);
+    let volumes = [
+        block(0, 0) + block(1, 0) + block(0, 1),
+        block(2, 0),
+        block(1, 1) + block(2, 1),
+    ];
+    for c in 0..3 {
+        assert!(close(cells.volumes[c], volumes[c]), "cell {c}");
+        assert_eq!(cells.neighbors[c], 2);
+    }
+    // The L's centroid: volume-weighted block centres.
+    let centre_x = (block(0, 0) * 0.5 + block(1, 0) * 2.0 + block(0, 1) * 0.5) / volumes[0];
+    assert!(close(cells.barycenters[0], centre_x));
+    let walls = wall_geometry(h);
+    assert_eq!(walls.len(), 3 + 3);
+    // The bent wall between 2 and 4: a y face of block (1,0) and an x face of (0,1).
+    let (ay, ax) = (dx(1) * dz, dy(1) * dz);
+    let (area, normal, _) = walls[&[2, 4]];
+    assert!(close(area, ax + ay));
+    let len = ax.hypot(ay);
+    assert!(close3(normal, [ax / len, ay / len, 0.0]), "{normal:?}");
+    // Every cell surface is made of its walls: Σ cell areas = 2 Σ inner + Σ outer walls.
+    let inner: f64 = walls
+        .iter()
+        .filter(|(l, _)| l[1] != 1)
+        .map(|(_, w)| w.0)
+        .sum();
+    let outer: f64 = walls
+        .iter()
+        .filter(|(l, _)| l[1] == 1)
+        .map(|(_, w)| w.0)
+        .sum();
+    assert!(close(cells.areas.iter().sum::<f64>(), 2.0 * inner + outer));
+    unsafe { dracostem_mesh_free(h) };
+}
