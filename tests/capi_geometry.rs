@@ -551,8 +551,8 @@ fn l_shaped_cells_on_a_subdivided_mesh() {
         block(2, 0),
         block(1, 1) + block(2, 1),
     ];
-    for c in 0..3 {
-        assert!(close(cells.volumes[c], volumes[c]), "cell {c}");
+    for (c, volume) in volumes.iter().enumerate() {
+        assert!(close(cells.volumes[c], *volume), "cell {c}");
         assert_eq!(cells.neighbors[c], 2);
     }
     // The L's centroid: volume-weighted block centres.
