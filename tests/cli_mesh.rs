@@ -94,3 +94,18 @@ fn mesh_refuses_unknown_extension_and_method() {
     assert_eq!(out.status.code(), Some(2));
     assert!(!dir.join("x.ply").exists());
 }
+
+#[test]
+fn mesh_defaults_to_draco_star() {
+    let dir = temp_dir("mesh-default-method");
+    let ply = dir.join("demo.ply");
+    let json = parse(&run_ok(&[
+        "mesh",
+        "--demo",
+        "-o",
+        ply.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(json.get("method"), &cli_common::Json::Str("draco".into()));
+    assert!(json.get("seconds").get("optimize").num() > 0.0);
+}

@@ -178,6 +178,8 @@ fn mesh_triangulation_star_and_cdt() {
         let s = parse(&run_ok(&[
             "mesh",
             "--demo",
+            "--method",
+            "voronoi",
             "--triangulation",
             kind,
             "-o",
@@ -190,7 +192,7 @@ fn mesh_triangulation_star_and_cdt() {
         assert_eq!(mesh.triangles.len() as f64, s.get("triangles").num());
         summaries.push(s);
     }
-    // Same walls and corners. On the demo every wall is one polygon: star adds its centre
+    // Same walls and corners. On the Voronoi-Star demo every wall is one convex polygon: star adds its centre
     // vertex and n triangles for n sides, CDT no vertex (only the corners) and n − 2.
     let (star, cdt) = (&summaries[0], &summaries[1]);
     assert_eq!(star.get("walls"), cdt.get("walls"));

@@ -30,7 +30,7 @@ pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "method",
         takes_value: true,
-        help: "voronoi or draco (default voronoi)",
+        help: "voronoi (Voronoi-Star) or draco (DRACO-Star, default)",
     },
     OptSpec {
         name: "triangulation",
@@ -75,7 +75,7 @@ pub fn help() -> String {
 }
 
 fn method(args: &Args) -> Result<Method, CliError> {
-    match args.value("method").unwrap_or("voronoi") {
+    match args.value("method").unwrap_or("draco") {
         "voronoi" => Ok(Method::Voronoi),
         "draco" => Ok(Method::Draco),
         other => Err(CliError::usage(format!(
