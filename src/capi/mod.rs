@@ -17,6 +17,7 @@
 // C names (dracostem_image, dracostem_status...) are the exported type names.
 #![allow(non_camel_case_types)]
 
+pub mod complex;
 mod ffi;
 pub mod image;
 pub mod mesh;

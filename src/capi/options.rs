@@ -6,7 +6,9 @@
 use super::ffi::{self, CallResult, Failure, HandleType};
 use super::status::dracostem_status;
 use crate::analysis::AnalysisOptions;
-use crate::draco::pipeline::Method;
+use crate::draco::optimize::OptimizeOptions;
+use crate::draco::pipeline::{DracoOptions, Method};
+use crate::draco::triangulate::InterfaceTriangulation;
 use crate::image::LoadOptions;
 use std::ffi::c_char;
 
@@ -27,8 +29,12 @@ pub(crate) struct OptionValues {
     pub seed: u64,
     /// Stack margin and component counting of the image analysis.
     pub analysis: AnalysisOptions,
-    /// Voronoi-Star or DRACO-Star.
+    /// Voronoi-Star, DRACO-Star or layers.
     pub method: Method,
+    /// Number of DRACO annealing cycles (`None`: the default, 3).
+    pub optimize_cycles: Option<usize>,
+    /// Interface triangulation: star or constrained Delaunay.
+    pub triangulation: InterfaceTriangulation,
 }
 
 impl HandleType for dracostem_options {
@@ -60,7 +66,18 @@ pub(crate) const OPTION_KEYS: &[(&str, &str)] = &[
         "components",
         "count the connected components of every label: true or false (default true)",
     ),
-    ("method", "meshing method: voronoi or draco (default draco)"),
+    (
+        "method",
+        "meshing method: voronoi, draco or layers (default draco)",
+    ),
+    (
+        "optimize_cycles",
+        "number of DRACO annealing cycles, an unsigned integer (default 3)",
+    ),
+    (
+        "triangulation",
+        "interface triangulation: star or cdt (constrained Delaunay; default star)",
+    ),
 ];
 
 fn parse_number<T: std::str::FromStr>(key: &str, value: &str) -> CallResult<T> {
@@ -85,8 +102,19 @@ fn parse_method(value: &str) -> CallResult<Method> {
     match value.trim() {
         "voronoi" => Ok(Method::Voronoi),
         "draco" => Ok(Method::Draco),
+        "layers" => Ok(Method::Layers),
         _ => Err(Failure::invalid(format!(
-            "option `method`: `{value}` is not voronoi or draco"
+            "option `method`: `{value}` is not voronoi, draco or layers"
+        ))),
+    }
+}
+
+fn parse_triangulation(value: &str) -> CallResult<InterfaceTriangulation> {
+    match value.trim() {
+        "star" => Ok(InterfaceTriangulation::Star),
+        "cdt" => Ok(InterfaceTriangulation::Delaunay),
+        _ => Err(Failure::invalid(format!(
+            "option `triangulation`: `{value}` is not star or cdt"
         ))),
     }
 }
@@ -128,6 +156,8 @@ impl OptionValues {
             "margin_voxels" => self.analysis.margin_voxels = parse_number(key, value)?,
             "components" => self.analysis.components = parse_bool(key, value)?,
             "method" => self.method = parse_method(value)?,
+            "optimize_cycles" => self.optimize_cycles = Some(parse_number(key, value)?),
+            "triangulation" => self.triangulation = parse_triangulation(value)?,
             _ => {
                 let known: Vec<&str> = OPTION_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(Failure::invalid(format!(
@@ -137,6 +167,22 @@ impl OptionValues {
             }
         }
         Ok(())
+    }
+
+    /// The pipeline options these values select (method, seed, annealing cycles,
+    /// triangulation; the other pipeline parameters at their defaults).
+    pub(crate) fn draco_options(&self) -> DracoOptions {
+        let defaults = OptimizeOptions::default();
+        DracoOptions {
+            method: self.method,
+            seed: self.seed,
+            optimize: OptimizeOptions {
+                cycles: self.optimize_cycles.unwrap_or(defaults.cycles),
+                ..defaults
+            },
+            triangulation: self.triangulation,
+            ..DracoOptions::default()
+        }
     }
 }
 
@@ -176,7 +222,8 @@ pub unsafe extern "C" fn dracostem_options_free(
 /// Sets option `key` to the text `value` (both NUL-terminated UTF-8). Keys:
 /// `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
 /// or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
-/// `components` (true/false), `method` (voronoi/draco). An unknown key or a malformed value gives
+/// `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
+/// integer, default 3), `triangulation` (star/cdt). An unknown key or a malformed value gives
 /// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
 ///
 /// # Safety

@@ -8,11 +8,15 @@ use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
 use crate::analysis::{ImageAdjacency, analyze};
-use crate::draco::pipeline::{DracoInput, DracoOptions, reconstruct};
+use crate::draco::pipeline::{DracoInput, reconstruct_with_walls};
 use crate::image::LabelVolume;
 use crate::progress::Progress;
 use std::ffi::{c_char, c_void};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Source of [`TissueValue::id`].
+static NEXT_TISSUE_ID: AtomicU64 = AtomicU64::new(1);
 
 /// An analysed tissue: the image it came from (shared, so the image handle may be freed)
 /// and what the voxel pass measured. Created by `dracostem_tissue_new`, freed by
@@ -23,6 +27,9 @@ pub struct dracostem_tissue {
 
 /// The value behind a `dracostem_tissue` handle.
 pub(crate) struct TissueValue {
+    /// Identifies this tissue among all tissues created by the process (never reused), so
+    /// that a complex can check it is given back the tissue it was built from.
+    pub id: u64,
     /// The label volume.
     pub volume: Arc<LabelVolume>,
     /// The voxel-pass results.
@@ -37,6 +44,7 @@ pub(crate) struct TissueValue {
 impl TissueValue {
     fn new(volume: Arc<LabelVolume>, adjacency: ImageAdjacency) -> Self {
         TissueValue {
+            id: NEXT_TISSUE_ID.fetch_add(1, Ordering::Relaxed),
             cell_labels: adjacency.cells.iter().map(|c| c.label).collect(),
             adjacent_pairs: adjacency.walls.iter().map(|w| w.labels).collect(),
             cell_pairs: adjacency.cell_pairs(),
@@ -45,6 +53,11 @@ impl TissueValue {
             volume,
             adjacency,
         }
+    }
+
+    /// What the pipeline steps read from this tissue.
+    pub fn input(&self) -> DracoInput<'_> {
+        DracoInput::new(&self.volume, &self.adjacency)
     }
 }
 
@@ -307,8 +320,12 @@ pub unsafe extern "C" fn dracostem_tissue_wall_area(
 
 /// Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
 /// optimization against the image adjacencies,) dualization and interface triangulation,
-/// then checks every mesh invariant. `options` (may be NULL) gives the method (`method`:
-/// voronoi or draco) and the seed, and receives the error message. `progress` may be
+/// then checks every mesh invariant; with method `layers`, the L1–L2 tetrahedra complex
+/// (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
+/// available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
+/// and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
+/// voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and
+/// receives the error message. `progress` may be
 /// NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`, no mesh). `*out` receives a
 /// new mesh (free it with `dracostem_mesh_free`), written only on success.
 ///
@@ -331,17 +348,8 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
         let reporter = CProgress::new(progress, userdata);
         let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
         let progress = Progress::new(&callback);
-        let input = DracoInput {
-            volume: &t.volume,
-            cells: &t.adjacency.cells,
-            corners: &t.adjacency.corners,
-        };
-        let draco = DracoOptions {
-            method: values.method,
-            seed: values.seed,
-            ..DracoOptions::default()
-        };
-        let output = reconstruct(input, &draco, &progress)?;
+        let walls = &t.adjacency.walls;
+        let output = reconstruct_with_walls(t.input(), walls, &values.draco_options(), &progress)?;
         out.write(mesh_handle(output.mesh));
         Ok(())
     })

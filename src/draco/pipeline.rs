@@ -1,6 +1,11 @@
-//! The Voronoi-Star and DRACO-Star pipelines: Delaunay of the cell barycenters → carving →
-//! (DRACO: adjacency-complex optimization) → dualization → interface triangulation, with
-//! per-step timings and progress reporting.
+//! The Voronoi-Star, DRACO-Star and layer pipelines: Delaunay of the cell barycenters →
+//! carving → (DRACO: adjacency-complex optimization) → dualization → interface
+//! triangulation, or (layers) the L1–L2 tetrahedra complex grown from the image adjacencies
+//! → dualization → triangulation; with per-step timings and progress reporting.
+//!
+//! Each step is a public function ([`carved_delaunay`], [`optimize_step`],
+//! [`layered_complex`], [`dual_mesh`]) so that callers (the C API) can run them one by one;
+//! [`reconstruct`] chains them.
 //!
 //! The reference shrinks z by 0.7 before the Delaunay step ("extension"), so its complex is
 //! not Delaunay in µm; here the factor is [`DracoOptions::delaunay_z_scale`], default 1
@@ -13,7 +18,8 @@ use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahed
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use crate::analysis::{CellStats, Corner, ImageAdjacency};
+use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
+use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall};
 use crate::complex::orient3d;
 use crate::geometry::delaunay::delaunay_3d;
 use crate::geometry::vec::{Vec3, norm, triangle_cross};
@@ -30,6 +36,11 @@ pub enum Method {
     /// The carved complex optimized against the image adjacencies (DRACO).
     #[default]
     Draco,
+    /// The L1–L2 tetrahedra complex grown from the image adjacencies (layer
+    /// reconstruction): only L1 and L2 cells are meshed; the walls between L2 and the
+    /// inner cells face the exterior label. Needs the image walls
+    /// ([`reconstruct_with_walls`]).
+    Layers,
 }
 
 /// Every parameter of the pipeline, with the reference defaults.
@@ -43,6 +54,8 @@ pub struct DracoOptions {
     pub carve: CarveOptions,
     /// DRACO optimization parameters (its seed is replaced by [`DracoOptions::seed`]).
     pub optimize: OptimizeOptions,
+    /// Layer aggregation parameters ([`Method::Layers`]).
+    pub layers: LayerOptions,
     /// Dualization parameters.
     pub dual: DualOptions,
     /// Interface triangulation.
@@ -58,6 +71,7 @@ impl Default for DracoOptions {
             delaunay_z_scale: 1.0,
             carve: CarveOptions::default(),
             optimize: OptimizeOptions::default(),
+            layers: LayerOptions::default(),
             dual: DualOptions::default(),
             triangulation: InterfaceTriangulation::Star,
             seed: 0,
@@ -68,7 +82,7 @@ impl Default for DracoOptions {
 /// Wall-clock time of each step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepTimings {
-    /// Delaunay tetrahedrization.
+    /// Delaunay tetrahedrization (layers: the aggregation).
     pub delaunay: Duration,
     /// Carving.
     pub carve: Duration,
@@ -111,11 +125,11 @@ pub struct DracoOutput {
     pub dual: DualComplex,
     /// The triangulated walls.
     pub mesh: TissueMesh,
-    /// Carving counts.
+    /// Carving counts (zero for layers).
     pub carve_report: CarveReport,
     /// Optimization figures (DRACO only).
     pub optimize_report: Option<OptimizeReport>,
-    /// Boundary cleaning after the optimization (DRACO only).
+    /// Boundary cleaning after the optimization (DRACO) or the layer aggregation (layers).
     pub clean_report: Option<CarveReport>,
     /// Time per step.
     pub timings: StepTimings,
@@ -184,55 +198,202 @@ fn spans_3d(points: &[Vec3]) -> bool {
     points.iter().any(|&d| orient3d(a, b, c, d) != 0.0)
 }
 
+/// Carving of the Delaunay complex `delaunay` against the tissue and corners of `input`
+/// (fails with `NoCells` when no tetrahedron is left).
+pub fn carve_step(
+    delaunay: &AdjacencyComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(AdjacencyComplex, CarveReport)> {
+    let (carved, report) = carve(delaunay, input.volume, input.corners, &options.carve)?;
+    if carved.tetrahedra.is_empty() {
+        return Err(no_tetrahedra_error("carving removed every tetrahedron"));
+    }
+    Ok((carved, report))
+}
+
+/// The carved Delaunay complex of the cell barycenters (the Voronoi-Star complex and the
+/// starting point of DRACO): [`delaunay_complex`] then [`carve_step`].
+pub fn carved_delaunay(
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(AdjacencyComplex, CarveReport)> {
+    let delaunay = delaunay_complex(
+        input.cells,
+        input.volume.background(),
+        options.delaunay_z_scale,
+    )?;
+    carve_step(&delaunay, input, options)
+}
+
+/// DRACO: optimizes `complex` against the image corners of `input` (seed
+/// [`DracoOptions::seed`]), then cleans its boundary so that it can be dualized. Returns the
+/// optimized complex, the optimization figures and the cleaning counts. Cancellable
+/// through `progress`; `complex` is not modified.
+pub fn optimize_step(
+    complex: &AdjacencyComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+) -> Result<(AdjacencyComplex, OptimizeReport, CarveReport)> {
+    let corners: Vec<[u32; 4]> = input.corners.iter().map(|c| c.labels).collect();
+    let optimize_options = OptimizeOptions {
+        seed: options.seed,
+        ..options.optimize.clone()
+    };
+    let background = input.volume.background();
+    let (optimized, report) =
+        optimize_with_corners(complex, &corners, background, &optimize_options, progress)?;
+    let (cleaned, clean) = clean_boundary(&optimized)?;
+    if cleaned.tetrahedra.is_empty() {
+        return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
+    }
+    Ok((cleaned, report, clean))
+}
+
+/// The L1–L2 tetrahedra complex of the layer reconstruction
+/// ([`layered_tetrahedra_complex_from`] over the cells, `walls` and corners of `input`,
+/// weights [`DracoOptions::layers`]), its boundary cleaned so that it can be dualized.
+/// Fails with `NoCells` when L1 or L2 is empty or no tetrahedron is grown.
+pub fn layered_complex(
+    input: DracoInput,
+    walls: &[Wall],
+    options: &DracoOptions,
+) -> Result<(AdjacencyComplex, CarveReport)> {
+    let grown =
+        layered_tetrahedra_complex_from(input.cells, walls, input.corners, &options.layers)?;
+    if grown.tetrahedra.is_empty() {
+        return Err(no_tetrahedra_error("the layer aggregation grew no tetrahedron"));
+    }
+    let (cleaned, report) = clean_boundary(&grown)?;
+    if cleaned.tetrahedra.is_empty() {
+        return Err(no_tetrahedra_error(
+            "cleaning the layer complex left no tetrahedron",
+        ));
+    }
+    Ok((cleaned, report))
+}
+
+/// Dualizes `complex` (against the tissue and corners of `input`) and triangulates its
+/// interfaces; the mesh is checked against `mesh::invariants` before it is returned.
+pub fn dual_mesh(
+    complex: &AdjacencyComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(DualComplex, TissueMesh)> {
+    let mut timings = StepTimings::default();
+    dual_mesh_timed(complex, input, options, &Progress::none(), &mut timings)
+}
+
+/// [`dual_mesh`] reporting its steps to `progress` and timing them into `timings`.
+fn dual_mesh_timed(
+    complex: &AdjacencyComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<(DualComplex, TissueMesh)> {
+    progress.report("dualize", 0.0)?;
+    let dual = timed(&mut timings.dual, || {
+        dualize(complex, input.volume, input.corners, &options.dual)
+    })?;
+    progress.report("triangulate", 0.0)?;
+    let mesh = timed(&mut timings.triangulate, || {
+        let mesh = triangulate(&dual, options.triangulation)?;
+        crate::mesh::invariants::check(&mesh)?;
+        Ok::<_, Error>(mesh)
+    })?;
+    Ok((dual, mesh))
+}
+
+/// Runs `f`, adding its wall-clock time to `slot`.
+fn timed<T>(slot: &mut Duration, f: impl FnOnce() -> T) -> T {
+    let start = Instant::now();
+    let value = f();
+    *slot += start.elapsed();
+    value
+}
+
+/// The adjacency complex to dualize, with its reports.
+type ComplexSteps = (
+    AdjacencyComplex,
+    CarveReport,
+    Option<OptimizeReport>,
+    Option<CarveReport>,
+);
+
+/// The complex steps of `options.method`, timed into `timings`.
+fn complex_steps(
+    input: DracoInput,
+    walls: Option<&[Wall]>,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<ComplexSteps> {
+    if options.method == Method::Layers {
+        let walls = walls.ok_or_else(|| {
+            Error::invalid("the layer method needs the image walls (reconstruct_with_walls)")
+        })?;
+        progress.report("layers", 0.0)?;
+        let (complex, clean) =
+            timed(&mut timings.delaunay, || layered_complex(input, walls, options))?;
+        return Ok((complex, CarveReport::default(), None, Some(clean)));
+    }
+    progress.report("delaunay", 0.0)?;
+    let delaunay = timed(&mut timings.delaunay, || {
+        delaunay_complex(
+            input.cells,
+            input.volume.background(),
+            options.delaunay_z_scale,
+        )
+    })?;
+    progress.report("carve", 0.0)?;
+    let (carved, carve_report) =
+        timed(&mut timings.carve, || carve_step(&delaunay, input, options))?;
+    progress.report("optimize", 0.0)?;
+    if options.method == Method::Voronoi {
+        return Ok((carved, carve_report, None, None));
+    }
+    let (complex, report, clean) = timed(&mut timings.optimize, || {
+        optimize_step(&carved, input, options, progress)
+    })?;
+    Ok((complex, carve_report, Some(report), Some(clean)))
+}
+
 /// Runs the pipeline: Delaunay → carve → (DRACO: optimize, clean) → dualize → triangulate.
-/// The mesh is checked against `mesh::invariants` before it is returned.
+/// The mesh is checked against `mesh::invariants` before it is returned. [`Method::Layers`]
+/// needs the image walls: use [`reconstruct_with_walls`] (here it fails with
+/// `InvalidArgument`).
 pub fn reconstruct(
     input: DracoInput,
     options: &DracoOptions,
     progress: &Progress,
 ) -> Result<DracoOutput> {
+    run(input, None, options, progress)
+}
+
+/// [`reconstruct`] with the image walls, which [`Method::Layers`] needs (the other methods
+/// ignore them).
+pub fn reconstruct_with_walls(
+    input: DracoInput,
+    walls: &[Wall],
+    options: &DracoOptions,
+    progress: &Progress,
+) -> Result<DracoOutput> {
+    run(input, Some(walls), options, progress)
+}
+
+/// The pipeline behind [`reconstruct`] and [`reconstruct_with_walls`].
+fn run(
+    input: DracoInput,
+    walls: Option<&[Wall]>,
+    options: &DracoOptions,
+    progress: &Progress,
+) -> Result<DracoOutput> {
     let mut timings = StepTimings::default();
-    let background = input.volume.background();
-    progress.report("delaunay", 0.0)?;
-    let start = Instant::now();
-    let delaunay = delaunay_complex(input.cells, background, options.delaunay_z_scale)?;
-    timings.delaunay = start.elapsed();
-    progress.report("carve", 0.0)?;
-    let start = Instant::now();
-    let (carved, carve_report) = carve(&delaunay, input.volume, input.corners, &options.carve)?;
-    if carved.tetrahedra.is_empty() {
-        return Err(no_tetrahedra_error("carving removed every tetrahedron"));
-    }
-    timings.carve = start.elapsed();
-    progress.report("optimize", 0.0)?;
-    let start = Instant::now();
-    let (complex, optimize_report, clean_report) = match options.method {
-        Method::Voronoi => (carved, None, None),
-        Method::Draco => {
-            let corners: Vec<[u32; 4]> = input.corners.iter().map(|c| c.labels).collect();
-            let optimize_options = OptimizeOptions {
-                seed: options.seed,
-                ..options.optimize.clone()
-            };
-            let (optimized, report) =
-                optimize_with_corners(&carved, &corners, background, &optimize_options, progress)?;
-            let (cleaned, clean) = clean_boundary(&optimized)?;
-            if cleaned.tetrahedra.is_empty() {
-                return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
-            }
-            (cleaned, Some(report), Some(clean))
-        }
-    };
-    timings.optimize = start.elapsed();
-    progress.report("dualize", 0.0)?;
-    let start = Instant::now();
-    let dual = dualize(&complex, input.volume, input.corners, &options.dual)?;
-    timings.dual = start.elapsed();
-    progress.report("triangulate", 0.0)?;
-    let start = Instant::now();
-    let mesh = triangulate(&dual, options.triangulation)?;
-    crate::mesh::invariants::check(&mesh)?;
-    timings.triangulate = start.elapsed();
+    let (complex, carve_report, optimize_report, clean_report) =
+        complex_steps(input, walls, options, progress, &mut timings)?;
+    let (dual, mesh) = dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
     progress.report("done", 1.0)?;
     Ok(DracoOutput {
         complex,
@@ -243,4 +404,80 @@ pub fn reconstruct(
         clean_report,
         timings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{AnalysisOptions, analyze};
+    use crate::image::synth::{SphereParams, SynthParams, dome_tissue, sphere_tissue};
+
+    fn layer_options() -> DracoOptions {
+        DracoOptions {
+            method: Method::Layers,
+            ..DracoOptions::default()
+        }
+    }
+
+    /// Runs the layer method on `volume` and checks the result: every meshed cell is L1 or
+    /// L2, every tetrahedron spans both layers, the mesh cells are the complex's cells.
+    /// Returns (cells with a layer, cells meshed).
+    fn check_layer_method(volume: &LabelVolume) -> (usize, usize) {
+        let adjacency = analyze(volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+        let input = DracoInput::new(volume, &adjacency);
+        let options = layer_options();
+        let out = reconstruct_with_walls(input, &adjacency.walls, &options, &Progress::none())
+            .expect("the dual of the layer complex is a valid mesh");
+        let layer = |v: u32| adjacency.cell(out.complex.labels[v as usize]).unwrap().layer;
+        assert!(out.complex.labels.iter().all(|&l| {
+            let layer = adjacency.cell(l).unwrap().layer;
+            layer == 1 || layer == 2
+        }));
+        for t in &out.complex.tetrahedra {
+            let l1 = t.iter().filter(|&&v| layer(v) == 1).count();
+            assert!((1..=3).contains(&l1), "tetrahedron {t:?} within one layer");
+        }
+        let mut mesh_cells: Vec<u32> = out.mesh.topology().cell_labels.clone();
+        mesh_cells.sort_unstable();
+        let mut complex_cells = out.complex.labels.clone();
+        complex_cells.sort_unstable();
+        assert_eq!(mesh_cells, complex_cells);
+        let layered = adjacency.cells.iter().filter(|c| c.layer > 0).count();
+        (layered, out.complex.labels.len())
+    }
+
+    #[test]
+    fn layer_method_meshes_the_two_shells_of_a_layered_sphere() {
+        let volume = sphere_tissue(&SphereParams {
+            n_layers: 2,
+            ..SphereParams::default()
+        })
+        .unwrap()
+        .volume;
+        let (layered, meshed) = check_layer_method(&volume);
+        assert_eq!(meshed, layered, "every L1 and L2 cell is meshed");
+    }
+
+    #[test]
+    fn layer_method_is_valid_on_a_dome_with_an_epidermis() {
+        let params = SynthParams {
+            l1_thickness: 0.6 * SynthParams::default().cell_size,
+            ..SynthParams::default()
+        };
+        let volume = dome_tissue(&params).unwrap().volume;
+        let (layered, meshed) = check_layer_method(&volume);
+        assert!(
+            meshed * 4 >= layered * 3,
+            "{meshed} of {layered} layer cells meshed"
+        );
+    }
+
+    #[test]
+    fn layer_method_without_walls_is_an_invalid_argument() {
+        let volume = sphere_tissue(&SphereParams::default()).unwrap().volume;
+        let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+        let input = DracoInput::new(&volume, &adjacency);
+        let err = reconstruct(input, &layer_options(), &Progress::none()).unwrap_err();
+        assert_eq!(err.kind, ErrorKind::InvalidArgument);
+    }
 }
