@@ -142,6 +142,144 @@ static void test_mesh_from_arrays(const char *out_dir) {
     CHECK_STATUS(dracostem_mesh_free(mesh), DRACOSTEM_STATUS_OK);
 }
 
+/* ---- Pipeline steps: Delaunay + carving, DRACO optimization, dualization. ---- */
+
+enum { BALL_N = 46, BALL_CELLS = 40 };
+
+/* A ball of radius 20 voxels (0.5 µm) of Voronoi cells around pseudo-random seeds,
+ * background 1 outside, cells 2.. */
+static void fill_ball(uint16_t *labels) {
+    double seeds[BALL_CELLS][3];
+    uint32_t state = 12345u;
+    int count = 0;
+    while (count < BALL_CELLS) {
+        double p[3];
+        for (int a = 0; a < 3; a++) {
+            state = state * 1664525u + 1013904223u;
+            p[a] = ((double)(state >> 8) / 16777216.0 * 2.0 - 1.0) * 20.0;
+        }
+        if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 18.0 * 18.0) {
+            for (int a = 0; a < 3; a++) seeds[count][a] = p[a];
+            count++;
+        }
+    }
+    for (int k = 0; k < BALL_N; k++)
+        for (int j = 0; j < BALL_N; j++)
+            for (int i = 0; i < BALL_N; i++) {
+                double x[3] = {i - 23.0, j - 23.0, k - 23.0};
+                uint16_t label = 1;
+                if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2] < 20.0 * 20.0) {
+                    double best = 1e300;
+                    for (int s = 0; s < BALL_CELLS; s++) {
+                        double d = 0.0;
+                        for (int a = 0; a < 3; a++) d += (x[a] - seeds[s][a]) * (x[a] - seeds[s][a]);
+                        if (d < best) {
+                            best = d;
+                            label = (uint16_t)(s + 2);
+                        }
+                    }
+                }
+                labels[i + BALL_N * (j + BALL_N * k)] = label;
+            }
+}
+
+static int count_reports(const char *step, double fraction, void *userdata) {
+    (void)step;
+    (void)fraction;
+    (*(int *)userdata)++;
+    return 1;
+}
+
+static int cancel_at_once(const char *step, double fraction, void *userdata) {
+    (void)step;
+    (void)fraction;
+    (void)userdata;
+    return 0;
+}
+
+static void test_pipeline_steps(void) {
+    uint16_t *labels = malloc(sizeof(uint16_t) * BALL_N * BALL_N * BALL_N);
+    CHECK(labels != NULL);
+    if (!labels) return;
+    fill_ball(labels);
+    dracostem_image *image = NULL;
+    CHECK_STATUS(dracostem_image_from_buffer(labels, DRACOSTEM_SAMPLE_TYPE_U16, BALL_N, BALL_N, BALL_N, 0.5, 0.5,
+                                             0.5, NULL, &image),
+                 DRACOSTEM_STATUS_OK);
+    free(labels);
+    dracostem_tissue *tissue = NULL;
+    CHECK_STATUS(dracostem_tissue_new(image, NULL, NULL, NULL, &tissue), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_image_free(image), DRACOSTEM_STATUS_OK);
+
+    dracostem_options *options = NULL;
+    CHECK_STATUS(dracostem_options_new(&options), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_options_set(options, "seed", "5"), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_options_set(options, "optimize_cycles", "2"), DRACOSTEM_STATUS_OK);
+
+    /* Step 1: the carved Delaunay complex. */
+    dracostem_complex *complex = NULL;
+    CHECK_STATUS(dracostem_tissue_delaunay(tissue, options, &complex), DRACOSTEM_STATUS_OK);
+    dracostem_complex_summary info;
+    memset(&info, 0, sizeof info);
+    CHECK_STATUS(dracostem_complex_info(complex, &info), DRACOSTEM_STATUS_OK);
+    CHECK(info.kind == DRACOSTEM_COMPLEX_KIND_DELAUNAY && info.optimize_runs == 0);
+    CHECK(info.cell_count >= 30 && info.tetrahedron_count > info.cell_count);
+    const uint32_t *tets = NULL;
+    size_t tet_count = 0;
+    CHECK_STATUS(dracostem_complex_tetrahedra(complex, &tets, &tet_count), DRACOSTEM_STATUS_OK);
+    CHECK(tet_count == info.tetrahedron_count && tets != NULL);
+    CHECK(tets != NULL && tets[0] < tets[1] && tets[1] < tets[2] && tets[2] < tets[3]);
+
+    /* Step 2: DRACO; a cancelled run leaves the complex as it was. */
+    CHECK_STATUS(dracostem_complex_optimize(complex, tissue, options, cancel_at_once, NULL),
+                 DRACOSTEM_STATUS_CANCELLED);
+    dracostem_complex_summary after;
+    CHECK_STATUS(dracostem_complex_info(complex, &after), DRACOSTEM_STATUS_OK);
+    CHECK(after.tetrahedron_count == info.tetrahedron_count && after.optimize_runs == 0);
+    int reports = 0;
+    CHECK_STATUS(dracostem_complex_optimize(complex, tissue, options, count_reports, &reports),
+                 DRACOSTEM_STATUS_OK);
+    CHECK(reports > 0);
+    CHECK_STATUS(dracostem_complex_info(complex, &after), DRACOSTEM_STATUS_OK);
+    CHECK(after.optimize_runs == 1 && after.optimize_steps > 0);
+    CHECK(after.matched_corners_after >= after.matched_corners_before);
+
+    /* Step 3: the dual mesh, the same as the one-call pipeline with the same options. */
+    dracostem_mesh *stepped = NULL, *direct = NULL;
+    CHECK_STATUS(dracostem_complex_dualize(complex, tissue, options, &stepped), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_mesh_check(stepped), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_options_set(options, "method", "draco"), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_tissue_mesh(tissue, options, NULL, NULL, &direct), DRACOSTEM_STATUS_OK);
+    dracostem_mesh_summary a, b;
+    CHECK_STATUS(dracostem_mesh_info(stepped, &a), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_mesh_info(direct, &b), DRACOSTEM_STATUS_OK);
+    CHECK(a.vertex_count == b.vertex_count && a.triangle_count == b.triangle_count && a.cell_count == b.cell_count);
+
+    /* Handle checks: wrong type, NULL, another tissue, free. */
+    CHECK_STATUS(dracostem_complex_info((const dracostem_complex *)tissue, &info), DRACOSTEM_STATUS_INVALID_HANDLE);
+    CHECK_STATUS(dracostem_complex_dualize(complex, NULL, NULL, &stepped), DRACOSTEM_STATUS_NULL_ARGUMENT);
+    CHECK(strstr(dracostem_complex_last_error(complex), "tissue") != NULL);
+
+    /* The layer complex (L1-L2 tetrahedra) and its dual. */
+    dracostem_complex *layers = NULL;
+    CHECK_STATUS(dracostem_tissue_layer_complex(tissue, NULL, &layers), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_complex_info(layers, &info), DRACOSTEM_STATUS_OK);
+    CHECK(info.kind == DRACOSTEM_COMPLEX_KIND_LAYERS && info.tetrahedron_count > 0);
+    dracostem_mesh *layer_mesh = NULL;
+    CHECK_STATUS(dracostem_complex_dualize(layers, tissue, NULL, &layer_mesh), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_mesh_check(layer_mesh), DRACOSTEM_STATUS_OK);
+
+    CHECK_STATUS(dracostem_mesh_free(layer_mesh), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_complex_free(layers), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_mesh_free(stepped), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_mesh_free(direct), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_complex_free(complex), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_complex_free(complex), DRACOSTEM_STATUS_INVALID_HANDLE);
+    CHECK_STATUS(dracostem_complex_free(NULL), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_options_free(options), DRACOSTEM_STATUS_OK);
+    CHECK_STATUS(dracostem_tissue_free(tissue), DRACOSTEM_STATUS_OK);
+}
+
 int main(int argc, char **argv) {
     const char *out_dir = argc > 1 ? argv[1] : ".";
     test_version_and_statuses();
@@ -149,6 +287,7 @@ int main(int argc, char **argv) {
     test_image_from_buffer();
     test_image_errors();
     test_mesh_from_arrays(out_dir);
+    test_pipeline_steps();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

@@ -191,6 +191,31 @@ typedef uint32_t dracostem_mesh_format;
 #endif // __cplusplus
 
 /**
+ * How a complex was built, in `dracostem_complex_summary::kind`.
+ */
+enum dracostem_complex_kind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * The carved Delaunay complex of the cell barycenters (`dracostem_tissue_delaunay`).
+   */
+  DRACOSTEM_COMPLEX_KIND_DELAUNAY = 0,
+  /**
+   * The L1–L2 tetrahedra complex (`dracostem_tissue_layer_complex`).
+   */
+  DRACOSTEM_COMPLEX_KIND_LAYERS = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum dracostem_complex_kind dracostem_complex_kind;
+#else
+typedef uint32_t dracostem_complex_kind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * The quality estimators; the first ten are the paper's (spider plot, mean, min).
  * Every score is in [0, 1], 1 best.
  */
@@ -257,6 +282,13 @@ typedef uint32_t dracostem_estimator;
 #endif // __cplusplus
 
 /**
+ * An adjacency complex of the cells of one tissue. Created by `dracostem_tissue_delaunay`
+ * or `dracostem_tissue_layer_complex`, changed by `dracostem_complex_optimize`, freed by
+ * `dracostem_complex_free`.
+ */
+typedef struct dracostem_complex dracostem_complex;
+
+/**
  * A 3D cell-label image (dimensions, voxel size in µm, background label, labels in their
  * native width). Created by `dracostem_image_from_buffer` (or `dracostem_image_load`),
  * freed by `dracostem_image_free`. Immutable once created; a tissue made from it keeps
@@ -292,6 +324,83 @@ typedef struct dracostem_quality dracostem_quality;
  * `dracostem_tissue_free`.
  */
 typedef struct dracostem_tissue dracostem_tissue;
+
+/**
+ * Progress callback of long steps: receives the step name (NUL-terminated, valid during
+ * the call), the fraction done in [0, 1] and the caller's `userdata`; returns non-zero to
+ * continue, 0 to cancel (the step then fails with `DRACOSTEM_STATUS_CANCELLED` and
+ * produces no result). It may be called from worker threads, but never concurrently:
+ * the library serializes the calls.
+ */
+typedef int32_t (*dracostem_progress_fn)(const char *step, double fraction, void *userdata);
+
+/**
+ * Counts and step figures of a complex, filled by `dracostem_complex_info`. The
+ * optimization figures are 0 until `dracostem_complex_optimize` succeeds; after several
+ * runs they are summed (the matched corners: before the first, after the last).
+ */
+typedef struct dracostem_complex_summary {
+  /**
+   * Number of cells (vertices) of the complex.
+   */
+  uint64_t cell_count;
+  /**
+   * Number of tetrahedra.
+   */
+  uint64_t tetrahedron_count;
+  /**
+   * A `dracostem_complex_kind` value.
+   */
+  uint32_t kind;
+  /**
+   * Number of successful `dracostem_complex_optimize` calls.
+   */
+  uint32_t optimize_runs;
+  /**
+   * Tetrahedra removed by the carving criteria (Delaunay complexes).
+   */
+  uint64_t carved_tetrahedra;
+  /**
+   * Tetrahedra removed to make the boundary manifold when the complex was built.
+   */
+  uint64_t cleaned_tetrahedra;
+  /**
+   * Cells left in no tetrahedron when the complex was built (not in the complex).
+   */
+  uint64_t dropped_cells;
+  /**
+   * Temperature steps of the annealing.
+   */
+  uint64_t optimize_steps;
+  /**
+   * Accepted edge removals.
+   */
+  uint64_t edge_removals;
+  /**
+   * Accepted 2→3 triangle flips.
+   */
+  uint64_t triangle_flips;
+  /**
+   * Image corner 4-tuples matched by a tetrahedron before the optimization.
+   */
+  uint64_t matched_corners_before;
+  /**
+   * Image corner 4-tuples matched after the annealing (before the final cleaning).
+   */
+  uint64_t matched_corners_after;
+  /**
+   * Image corner 4-tuples whose labels are all in the complex.
+   */
+  uint64_t corner_count;
+  /**
+   * Tetrahedra removed by the boundary cleaning after the optimization.
+   */
+  uint64_t optimize_cleaned_tetrahedra;
+  /**
+   * Cells dropped by the boundary cleaning after the optimization.
+   */
+  uint64_t optimize_dropped_cells;
+} dracostem_complex_summary;
 
 /**
  * A summary of an image, filled by `dracostem_image_info`.
@@ -408,15 +517,6 @@ typedef struct dracostem_quality_summary {
 } dracostem_quality_summary;
 
 /**
- * Progress callback of long steps: receives the step name (NUL-terminated, valid during
- * the call), the fraction done in [0, 1] and the caller's `userdata`; returns non-zero to
- * continue, 0 to cancel (the step then fails with `DRACOSTEM_STATUS_CANCELLED` and
- * produces no result). It may be called from worker threads, but never concurrently:
- * the library serializes the calls.
- */
-typedef int32_t (*dracostem_progress_fn)(const char *step, double fraction, void *userdata);
-
-/**
  * Counts of an analysed tissue, filled by `dracostem_tissue_info`.
  */
 typedef struct dracostem_tissue_summary {
@@ -499,6 +599,124 @@ typedef struct dracostem_cell_info {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+/**
+ * Builds the carved Delaunay complex of the tissue's cell barycenters (the Voronoi-Star
+ * complex, and the starting point of DRACO) into a new complex in `*out`. `options` may
+ * be NULL (its `method` is ignored) and receives the error message (fewer than 4 cells,
+ * or nothing left after carving: `DRACOSTEM_STATUS_NO_CELLS`). Free the complex with
+ * `dracostem_complex_free`; the tissue must outlive the steps that take it again.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_tissue_delaunay(const struct dracostem_tissue *tissue,
+                                           const struct dracostem_options *options,
+                                           struct dracostem_complex **out);
+
+/**
+ * Builds the L1–L2 tetrahedra complex of the layer reconstruction (tetrahedra over the L1
+ * and L2 cells, each spanning both layers, grown from the image walls and corners; its
+ * boundary cleaned) into a new complex in `*out`. Its dual (`dracostem_complex_dualize`)
+ * meshes the L1 and L2 cells only; their walls towards the inner cells face the exterior
+ * label. L1 or L2 empty (e.g. every cell at the stack margin): `DRACOSTEM_STATUS_NO_CELLS`.
+ * `options` may be NULL and receives the error message.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_tissue_layer_complex(const struct dracostem_tissue *tissue,
+                                                const struct dracostem_options *options,
+                                                struct dracostem_complex **out);
+
+/**
+ * DRACO: optimizes the complex in place against the image corners of `tissue` (the tissue
+ * it was built from, else `DRACOSTEM_STATUS_INVALID_ARGUMENT`), then cleans its boundary.
+ * `options` (may be NULL) gives the `seed` and `optimize_cycles`, and receives the error
+ * message. `progress` may be NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`). On
+ * any failure or cancellation the complex is left unchanged. Only Delaunay complexes can be
+ * optimized (a layer complex: `DRACOSTEM_STATUS_INVALID_ARGUMENT`); optimizing again runs
+ * more cycles. Invalidates the borrowed views of the complex.
+ *
+ * # Safety
+ * `complex` and `tissue` must be live; `options` NULL or live; `progress` NULL or a valid
+ * function.
+ */
+dracostem_status dracostem_complex_optimize(struct dracostem_complex *complex,
+                                            const struct dracostem_tissue *tissue,
+                                            const struct dracostem_options *options,
+                                            dracostem_progress_fn progress,
+                                            void *userdata);
+
+/**
+ * Fills `*info` with the counts of the complex and the figures of its steps.
+ *
+ * # Safety
+ * `complex` must be a live complex; `info` writable.
+ */
+dracostem_status dracostem_complex_info(const struct dracostem_complex *complex,
+                                        struct dracostem_complex_summary *info);
+
+/**
+ * Borrowed view of the tetrahedra as cell-label 4-tuples: `*labels` receives
+ * 4·`*count` labels, each tuple ascending. Valid until the complex is changed
+ * (`dracostem_complex_optimize`) or freed.
+ *
+ * # Safety
+ * `complex` must be a live complex; `labels` and `count` writable.
+ */
+dracostem_status dracostem_complex_tetrahedra(const struct dracostem_complex *complex,
+                                              const uint32_t **labels,
+                                              size_t *count);
+
+/**
+ * Borrowed views of the cells of the complex: `*labels` receives `*count` labels
+ * (ascending), `*positions` (may be NULL if not wanted) 3·`*count` doubles, the position
+ * of each cell's vertex (its image barycenter, µm). Valid until the complex is changed
+ * (`dracostem_complex_optimize`) or freed.
+ *
+ * # Safety
+ * `complex` must be a live complex; `labels` and `count` writable; `positions` NULL or
+ * writable.
+ */
+dracostem_status dracostem_complex_cells(const struct dracostem_complex *complex,
+                                         const uint32_t **labels,
+                                         const double **positions,
+                                         size_t *count);
+
+/**
+ * Dualizes the complex against `tissue` (the tissue it was built from, else
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT`) and triangulates the interfaces (`options`, may be
+ * NULL: `triangulation` star or cdt; receives the error message), then checks every mesh
+ * invariant (`DRACOSTEM_STATUS_ALGORITHM` if one fails). `*out` receives a new mesh, as
+ * from `dracostem_tissue_mesh` (free it with `dracostem_mesh_free`); the complex is not
+ * changed.
+ *
+ * # Safety
+ * `complex` and `tissue` must be live; `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_complex_dualize(const struct dracostem_complex *complex,
+                                           const struct dracostem_tissue *tissue,
+                                           const struct dracostem_options *options,
+                                           struct dracostem_mesh **out);
+
+/**
+ * Frees a complex. NULL is a no-op; a freed or foreign pointer gives
+ * `DRACOSTEM_STATUS_INVALID_HANDLE`.
+ *
+ * # Safety
+ * `complex` must be NULL or a pointer obtained from dracostem.
+ */
+dracostem_status dracostem_complex_free(struct dracostem_complex *complex);
+
+/**
+ * The message of the last failed call on `complex` ("" if none); owned by the handle,
+ * valid until the next failing call on it or until it is freed. Never NULL.
+ *
+ * # Safety
+ * `complex` may be anything; only live handles are dereferenced.
+ */
+const char *dracostem_complex_last_error(const struct dracostem_complex *complex);
 
 /**
  * Loads a label image from `path` (NUL-terminated UTF-8), recognised by its content:
@@ -745,7 +963,8 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * Sets option `key` to the text `value` (both NUL-terminated UTF-8). Keys:
  * `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
  * or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
- * `components` (true/false), `method` (voronoi/draco). An unknown key or a malformed value gives
+ * `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
+ * integer, default 3), `triangulation` (star/cdt). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety
@@ -985,8 +1204,12 @@ dracostem_status dracostem_tissue_wall_area(const struct dracostem_tissue *tissu
 /**
  * Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
  * optimization against the image adjacencies,) dualization and interface triangulation,
- * then checks every mesh invariant. `options` (may be NULL) gives the method (`method`:
- * voronoi or draco) and the seed, and receives the error message. `progress` may be
+ * then checks every mesh invariant; with method `layers`, the L1–L2 tetrahedra complex
+ * (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
+ * available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
+ * and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
+ * voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and
+ * receives the error message. `progress` may be
  * NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`, no mesh). `*out` receives a
  * new mesh (free it with `dracostem_mesh_free`), written only on success.
  *

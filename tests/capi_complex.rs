@@ -206,8 +206,14 @@ fn steps_give_the_tissue_mesh_for_voronoi_and_draco() {
             let built = info(complex);
             assert_eq!(built.kind, dracostem_complex_kind::Delaunay as u32);
             assert!(built.cell_count >= 50 && built.tetrahedron_count > built.cell_count);
-            assert!(built.carved_tetrahedra > 0, "a dome has hull tetrahedra to carve");
-            assert_eq!(tetrahedra(complex).len() as u64, 4 * built.tetrahedron_count);
+            assert!(
+                built.carved_tetrahedra > 0,
+                "a dome has hull tetrahedra to carve"
+            );
+            assert_eq!(
+                tetrahedra(complex).len() as u64,
+                4 * built.tetrahedron_count
+            );
             if method == "draco" {
                 let mut calls = 0u32;
                 let status = dracostem_complex_optimize(
@@ -234,7 +240,11 @@ fn steps_give_the_tissue_mesh_for_voronoi_and_draco() {
             }
             let stepped = dual_mesh(complex, tissue, opts);
             assert_eq!(stepped.0.len(), expected.0.len(), "{method}: vertex count");
-            assert_eq!(stepped.1.len(), expected.1.len(), "{method}: triangle count");
+            assert_eq!(
+                stepped.1.len(),
+                expected.1.len(),
+                "{method}: triangle count"
+            );
             assert_eq!(stepped, expected, "{method}: same vertices and triangles");
             assert_eq!(dracostem_complex_free(complex), dracostem_status::Ok);
             assert_eq!(dracostem_options_free(opts), dracostem_status::Ok);
@@ -333,7 +343,10 @@ fn cancel_and_failures_leave_the_complex_unchanged() {
         let status = dracostem_complex_optimize(complex, tissue, opts, None, ptr::null_mut());
         assert_eq!(status, dracostem_status::Ok, "zero cycles only cleans");
         assert_eq!(info(complex).optimize_runs, 1);
-        assert_eq!(info(complex).edge_removals + info(complex).triangle_flips, 0);
+        assert_eq!(
+            info(complex).edge_removals + info(complex).triangle_flips,
+            0
+        );
         let bad = CString::new("many").unwrap();
         assert_eq!(
             dracostem_options_set(opts, c"optimize_cycles".as_ptr(), bad.as_ptr()),
@@ -410,7 +423,11 @@ fn null_wrong_and_foreign_handles() {
             dracostem_complex_optimize(complex, other, ptr::null(), None, ptr::null_mut()),
             dracostem_status::InvalidArgument
         );
-        assert!(complex_error(complex).contains("not the tissue"), "{}", complex_error(complex));
+        assert!(
+            complex_error(complex).contains("not the tissue"),
+            "{}",
+            complex_error(complex)
+        );
         assert_eq!(
             dracostem_complex_dualize(complex, other, ptr::null(), &mut mesh),
             dracostem_status::InvalidArgument
@@ -430,7 +447,10 @@ fn null_wrong_and_foreign_handles() {
         let positions = std::slice::from_raw_parts(positions, 3 * count);
         assert!(positions.iter().all(|x| x.is_finite()));
         // Free: NULL no-op, double free and wrong type detected; freed tissue detected.
-        assert_eq!(dracostem_complex_free(ptr::null_mut()), dracostem_status::Ok);
+        assert_eq!(
+            dracostem_complex_free(ptr::null_mut()),
+            dracostem_status::Ok
+        );
         assert_eq!(
             dracostem_complex_free(opts.cast()),
             dracostem_status::InvalidHandle

@@ -16,9 +16,9 @@ use std::time::{Duration, Instant};
 use super::AdjacencyComplex;
 use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahedra_error};
 use super::dual::{DualComplex, DualOptions, dualize};
+use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
 use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall};
 use crate::complex::orient3d;
 use crate::geometry::delaunay::delaunay_3d;
@@ -263,7 +263,9 @@ pub fn layered_complex(
     let grown =
         layered_tetrahedra_complex_from(input.cells, walls, input.corners, &options.layers)?;
     if grown.tetrahedra.is_empty() {
-        return Err(no_tetrahedra_error("the layer aggregation grew no tetrahedron"));
+        return Err(no_tetrahedra_error(
+            "the layer aggregation grew no tetrahedron",
+        ));
     }
     let (cleaned, report) = clean_boundary(&grown)?;
     if cleaned.tetrahedra.is_empty() {
@@ -335,8 +337,9 @@ fn complex_steps(
             Error::invalid("the layer method needs the image walls (reconstruct_with_walls)")
         })?;
         progress.report("layers", 0.0)?;
-        let (complex, clean) =
-            timed(&mut timings.delaunay, || layered_complex(input, walls, options))?;
+        let (complex, clean) = timed(&mut timings.delaunay, || {
+            layered_complex(input, walls, options)
+        })?;
         return Ok((complex, CarveReport::default(), None, Some(clean)));
     }
     progress.report("delaunay", 0.0)?;
@@ -428,7 +431,12 @@ mod tests {
         let options = layer_options();
         let out = reconstruct_with_walls(input, &adjacency.walls, &options, &Progress::none())
             .expect("the dual of the layer complex is a valid mesh");
-        let layer = |v: u32| adjacency.cell(out.complex.labels[v as usize]).unwrap().layer;
+        let layer = |v: u32| {
+            adjacency
+                .cell(out.complex.labels[v as usize])
+                .unwrap()
+                .layer
+        };
         assert!(out.complex.labels.iter().all(|&l| {
             let layer = adjacency.cell(l).unwrap().layer;
             layer == 1 || layer == 2
