@@ -109,3 +109,27 @@ fn mesh_defaults_to_draco_star() {
     assert_eq!(json.get("method"), &cli_common::Json::Str("draco".into()));
     assert!(json.get("seconds").get("optimize").num() > 0.0);
 }
+
+#[test]
+fn mesh_layers_meshes_only_the_outer_layers() {
+    let dir = temp_dir("mesh-layers");
+    let ply = dir.join("layers.ply");
+    let json = parse(&run_ok(&[
+        "mesh",
+        "--demo",
+        "--method",
+        "layers",
+        "-o",
+        ply.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(json.get("method"), &cli_common::Json::Str("layers".into()));
+    let cells = json.get("cells").num();
+    assert!(cells >= 10.0, "{json:?}");
+    assert!(
+        cells < json.get("image_cells").num(),
+        "inner cells are not meshed"
+    );
+    let mesh = dracostem::io::ply::read_ply(&ply).unwrap();
+    dracostem::mesh::invariants::check(&mesh).unwrap();
+}

@@ -113,7 +113,7 @@ fn metavar(name: &str) -> &'static str {
         "report" => "DIR",
         "seed" => "N",
         "background" => "LABEL",
-        "method" => "voronoi|draco",
+        "method" => "voronoi|draco|layers",
         "triangulation" => "star|cdt",
         "preset" => "default|hard",
         "shape" => "NX,NY,NZ",

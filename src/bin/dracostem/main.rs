@@ -18,7 +18,7 @@ dracostem — DRACO-STEM meshes of plant tissue from segmented 3D cell-label ima
 usage:
   dracostem info IMAGE|--demo [--json] [--background N] [--barycenters FILE.xyz]
   dracostem synth [--seed N] [--preset default|hard] [knobs...] -o OUT.tif
-  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco] [--triangulation star|cdt]
+  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco|layers] [--triangulation star|cdt]
                  [--seed N] [--json] [--report DIR] [--ascii]
   dracostem quality MESH.ply [MESH.ply...] IMAGE [--json] [--report DIR]
   dracostem help [COMMAND]      (or dracostem COMMAND --help)

@@ -30,7 +30,7 @@ pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "method",
         takes_value: true,
-        help: "voronoi (Voronoi-Star) or draco (DRACO-Star, default)",
+        help: "voronoi (Voronoi-Star), draco (DRACO-Star, default) or layers (L1-L2 layer reconstruction)",
     },
     OptSpec {
         name: "triangulation",
@@ -78,8 +78,9 @@ fn method(args: &Args) -> Result<Method, CliError> {
     match args.value("method").unwrap_or("draco") {
         "voronoi" => Ok(Method::Voronoi),
         "draco" => Ok(Method::Draco),
+        "layers" => Ok(Method::Layers),
         other => Err(CliError::usage(format!(
-            "--method: `{other}` is not voronoi or draco"
+            "--method: `{other}` is not voronoi, draco or layers"
         ))),
     }
 }
@@ -128,11 +129,7 @@ pub fn run(raw: &[String]) -> CliResult {
         seed,
         ..DracoOptions::default()
     };
-    let input = DracoInput {
-        volume: &volume,
-        cells: &adjacency.cells,
-        corners: &adjacency.corners,
-    };
+    let input = DracoInput::new(&volume, &adjacency);
     let output_mesh = reconstruct(input, &options, &progress);
     reporter.finish();
     let output_mesh = output_mesh?;
@@ -167,10 +164,10 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("output", output.display().to_string())
         .with(
             "method",
-            if options.method == Method::Draco {
-                "draco"
-            } else {
-                "voronoi"
+            match options.method {
+                Method::Voronoi => "voronoi",
+                Method::Draco => "draco",
+                Method::Layers => "layers",
             },
         )
         .with(
