@@ -615,6 +615,27 @@ dracostem_status dracostem_tissue_delaunay(const struct dracostem_tissue *tissue
                                            struct dracostem_complex **out);
 
 /**
+ * The 2D triangle complex of one cell layer (`layer` 1 = L1, 2 = L2), grown from the
+ * image walls between that layer's cells (reference `layer_triangle_topomesh_construction`,
+ * weights from the options): each triangle is 3 cell labels, sorted ascending, triangles
+ * sorted. Copied into the caller's buffer `triangles`, which holds `capacity` triangles
+ * (3·`capacity` labels); `*count` receives the number of triangles. A NULL `triangles`
+ * with capacity 0 is a size query; a smaller buffer gives `DRACOSTEM_STATUS_BUFFER_TOO_SMALL`
+ * with `*count` set and the buffer untouched. Fewer than 3 cells in the layer:
+ * `DRACOSTEM_STATUS_NO_CELLS`. `options` may be NULL and receives the error message.
+ *
+ * # Safety
+ * `tissue` must be a live tissue; `options` NULL or live; `triangles` NULL or writable for
+ * 3·`capacity` labels; `count` writable.
+ */
+dracostem_status dracostem_tissue_layer_triangles(const struct dracostem_tissue *tissue,
+                                                  uint32_t layer,
+                                                  const struct dracostem_options *options,
+                                                  uint32_t *triangles,
+                                                  size_t capacity,
+                                                  size_t *count);
+
+/**
  * Builds the L1–L2 tetrahedra complex of the layer reconstruction (tetrahedra over the L1
  * and L2 cells, each spanning both layers, grown from the image walls and corners; its
  * boundary cleaned) into a new complex in `*out`. Its dual (`dracostem_complex_dualize`)

@@ -560,3 +560,77 @@ fn layer_complex_without_layers_is_no_cells() {
         dracostem_tissue_free(tissue);
     }
 }
+
+#[test]
+fn layer_triangles_are_copied_with_a_size_query() {
+    let volume = layered_sphere();
+    let tissue = tissue_of(&volume);
+    unsafe {
+        let mut count = 0usize;
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                1,
+                ptr::null(),
+                ptr::null_mut(),
+                0,
+                &mut count
+            ),
+            dracostem_status::Ok
+        );
+        assert!(count >= 4, "{count} L1 triangles");
+        let mut small = vec![0u32; 3 * (count - 1)];
+        let mut reported = 0usize;
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                1,
+                ptr::null(),
+                small.as_mut_ptr(),
+                count - 1,
+                &mut reported
+            ),
+            dracostem_status::BufferTooSmall
+        );
+        assert_eq!(reported, count);
+        assert!(small.iter().all(|&l| l == 0), "buffer untouched");
+        let mut labels = vec![0u32; 3 * count];
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                1,
+                ptr::null(),
+                labels.as_mut_ptr(),
+                count,
+                &mut reported
+            ),
+            dracostem_status::Ok
+        );
+        // Every triangle is three distinct L1 cells, sorted; triangles are distinct.
+        let mut seen = std::collections::BTreeSet::new();
+        for tri in labels.chunks(3) {
+            assert!(tri[0] < tri[1] && tri[1] < tri[2], "{tri:?}");
+            for &label in tri {
+                let mut cell = dracostem_cell_info::default();
+                assert_eq!(
+                    dracostem_tissue_cell(tissue, label, &mut cell),
+                    dracostem_status::Ok
+                );
+                assert_eq!(cell.layer, 1, "cell {label}");
+            }
+            assert!(seen.insert(tri.to_vec()));
+        }
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                3,
+                ptr::null(),
+                ptr::null_mut(),
+                0,
+                &mut count
+            ),
+            dracostem_status::InvalidArgument
+        );
+        dracostem_tissue_free(tissue);
+    }
+}

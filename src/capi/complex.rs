@@ -14,6 +14,7 @@ use super::status::dracostem_status;
 use super::tissue::{TissueValue, dracostem_tissue};
 use crate::draco::AdjacencyComplex;
 use crate::draco::carve::CarveReport;
+use crate::draco::layers::layer_triangle_complex_from;
 use crate::draco::optimize::OptimizeReport;
 use crate::draco::pipeline::{carved_delaunay, dual_mesh, layered_complex, optimize_step};
 use crate::progress::Progress;
@@ -211,6 +212,65 @@ pub unsafe extern "C" fn dracostem_tissue_delaunay(
         let value = ComplexValue::new(t, dracostem_complex_kind::Delaunay, complex, report);
         out.write(ffi::new_handle::<dracostem_complex>(value));
         Ok(())
+    })
+}
+
+/// The 2D triangle complex of one cell layer (`layer` 1 = L1, 2 = L2), grown from the
+/// image walls between that layer's cells (reference `layer_triangle_topomesh_construction`,
+/// weights from the options): each triangle is 3 cell labels, sorted ascending, triangles
+/// sorted. Copied into the caller's buffer `triangles`, which holds `capacity` triangles
+/// (3·`capacity` labels); `*count` receives the number of triangles. A NULL `triangles`
+/// with capacity 0 is a size query; a smaller buffer gives `DRACOSTEM_STATUS_BUFFER_TOO_SMALL`
+/// with `*count` set and the buffer untouched. Fewer than 3 cells in the layer:
+/// `DRACOSTEM_STATUS_NO_CELLS`. `options` may be NULL and receives the error message.
+///
+/// # Safety
+/// `tissue` must be a live tissue; `options` NULL or live; `triangles` NULL or writable for
+/// 3·`capacity` labels; `count` writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_tissue_layer_triangles(
+    tissue: *const dracostem_tissue,
+    layer: u32,
+    options: *const dracostem_options,
+    triangles: *mut u32,
+    capacity: usize,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_tissue_layer_triangles", |sinks| {
+        let t = sinks.subject(ffi::handle_ref(tissue, "tissue")?);
+        let values =
+            options::values_or_default(sinks.optional(ffi::optional_handle(options, "options")?));
+        let count = ffi::Out::new(count, "count")?;
+        let layer = u8::try_from(layer).unwrap_or(u8::MAX);
+        let draco = values.draco_options();
+        let input = t.input();
+        let complex = layer_triangle_complex_from(input.cells, input.walls, layer, &draco.layers)?;
+        let flat: Vec<u32> = complex
+            .triangles
+            .iter()
+            .flat_map(|tri| tri.map(|v| complex.labels[v as usize]))
+            .collect();
+        let elements = capacity.checked_mul(3).ok_or_else(|| {
+            Failure::new(
+                dracostem_status::InvalidArgument,
+                format!("capacity {capacity} overflows"),
+            )
+        })?;
+        let copied = ffi::copy_to_caller(
+            &flat,
+            triangles,
+            elements,
+            std::ptr::null_mut(),
+            "triangles",
+        );
+        let sized = match &copied {
+            Ok(()) => true,
+            Err(failure) => failure.status == dracostem_status::BufferTooSmall,
+        };
+        if sized {
+            count.write(complex.triangles.len());
+        }
+        copied
     })
 }
 
