@@ -17,6 +17,18 @@
 //!   image instead of a marching-cubes surface);
 //! - cell-corner constraint: a dual vertex whose cells (the exterior as the background
 //!   label) form an image corner 4-tuple is moved to the image corner position.
+//!
+//! Star centres: every interface is star-triangulated about the mean of its vertices, except
+//! the outer wall of a cell that this would turn inside out. The outer wall of cell c is the
+//! ring of its boundary-triangle dual points; where the complex boundary is sharply bent
+//! around c (typically a cell at an edge or corner of the image box of a fully tiled image,
+//! whose boundary fan folds over two faces of the box), that ring is far from planar, its
+//! mean falls inside the cell behind the inner dual vertices and the star folds the cell.
+//! Such a wall is centred instead on the apex of its fan: c's own position, pushed along the
+//! fan's outward normal like the exterior dual vertices. The apex lies on the complex
+//! boundary between the wall's vertices, so the wall follows the boundary. The centres are
+//! part of the [`DualComplex`] ([`DualComplex::face_centres`]) and the inversion checks below
+//! use them, so they see the surfaces the triangulation produces.
 
 use std::collections::HashMap;
 
@@ -81,6 +93,12 @@ pub struct DualComplex {
     /// Dual vertices moved to their safe position (tetrahedron or hull-triangle centroid)
     /// because a cell around them came out inside out.
     pub repaired_vertices: usize,
+    /// Star centre of each interface, µm: the mean of its vertices, or for a bent outer wall
+    /// its apex (see the module comment).
+    pub face_centres: Vec<Vec3>,
+    /// Whether each interface is an outer wall centred on its apex instead of its vertex
+    /// mean (such walls are always star-triangulated).
+    pub apex_centred: Vec<bool>,
 }
 
 impl DualComplex {
@@ -190,13 +208,7 @@ fn dual_positions(
                 return x;
             }
             let n = normalize(triangle_cross(a, b, c));
-            match distance_to_surface(mask, x, n, options.surface_search) {
-                Some(d) => {
-                    let s = 0.5 * (1.0 - (2.0 * (d - options.push_sigmoid_center)).tanh());
-                    add(x, scale(n, s * d))
-                }
-                None => x,
-            }
+            push_to_surface(mask, x, n, options)
         })
         .collect()
 }
@@ -236,11 +248,14 @@ pub fn dualize(
         .collect();
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
     let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
-    let shape = DualShape {
+    let mut shape = DualShape {
         faces: &faces,
         face_edges: &face_edges,
         exterior: closed.exterior,
+        apex: vec![None; faces.len()],
     };
+    let apexes = wall_apexes(&closed, &complex.positions, &mask, options);
+    shape.centre_bent_walls(&positions, &apexes);
     let mut released_corners = 0;
     if options.cell_corner_constraint {
         let free = positions.clone();
@@ -251,6 +266,7 @@ pub fn dualize(
             options.boundary_shrink,
         );
         released_corners = release_degenerate_corners(&mut positions, &free, &moved, &shape);
+        shape.centre_bent_walls(&positions, &apexes);
     }
     let safe = safe_positions(&closed, &complex.positions);
     let repaired_vertices = repair_inverted_cells(&mut positions, &safe, &shape);
@@ -267,6 +283,10 @@ pub fn dualize(
     ids.push(exterior_label);
     cell_complex.set_ids(3, ids)?;
     check_distinct_positions(&positions)?;
+    let face_centres: Vec<Vec3> = (0..faces.len())
+        .map(|f| shape.centre(&positions, f))
+        .collect();
+    let apex_centred = shape.apex.iter().map(Option::is_some).collect();
     Ok(DualComplex {
         complex: cell_complex,
         positions,
@@ -275,6 +295,8 @@ pub fn dualize(
         exterior: exterior_label,
         released_corners,
         repaired_vertices,
+        face_centres,
+        apex_centred,
     })
 }
 
@@ -311,10 +333,10 @@ fn apply_corner_constraint(
     moved
 }
 
-/// Whether the star triangulation of the polygon `cycle` has a (nearly) zero-area triangle:
-/// 2·area ≤ 1e-10·(longest edge)², safely above the mesh invariant's 1e-12.
-pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32]) -> bool {
-    let centre = centroid(cycle.iter().map(|&v| positions[v as usize]));
+/// Whether the star triangulation of the polygon `cycle` about `centre` has a (nearly)
+/// zero-area triangle: 2·area ≤ 1e-10·(longest edge)², safely above the mesh invariant's
+/// 1e-12.
+pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32], centre: Vec3) -> bool {
     (0..cycle.len()).any(|k| {
         let (a, b) = (
             positions[cycle[k] as usize],
@@ -330,20 +352,28 @@ pub(crate) fn star_is_degenerate(positions: &[Vec3], cycle: &[u32]) -> bool {
 /// The interfaces of a dual complex before it is built: vertex cycles and, for each, the
 /// two complex vertices (cells) of its dual edge, the cycle turning counter-clockwise
 /// about the normal out of the first into the second.
+/// `apex[f]` is the star centre of an apex-centred outer wall `f` (`None`: the vertex mean).
 struct DualShape<'a> {
     faces: &'a [Vec<u32>],
     face_edges: &'a [[u32; 2]],
     exterior: u32,
+    apex: Vec<Option<Vec3>>,
 }
 
 impl DualShape<'_> {
+    /// Star centre of interface `f`.
+    fn centre(&self, positions: &[Vec3], f: usize) -> Vec3 {
+        self.apex[f]
+            .unwrap_or_else(|| centroid(self.faces[f].iter().map(|&v| positions[v as usize])))
+    }
+
     /// Signed volume (× 6) of every cell (complex vertex), by star triangulation of its
     /// interfaces; the exterior's entry is meaningless.
     fn cell_volumes(&self, positions: &[Vec3]) -> Vec<f64> {
         let cells = self.face_edges.iter().flatten().max().map_or(0, |&m| m + 1);
         let mut volumes = vec![0.0; cells as usize];
-        for (cycle, &[a, b]) in self.faces.iter().zip(self.face_edges) {
-            let centre = centroid(cycle.iter().map(|&v| positions[v as usize]));
+        for (f, (cycle, &[a, b])) in self.faces.iter().zip(self.face_edges).enumerate() {
+            let centre = self.centre(positions, f);
             let mut six_v = 0.0;
             for k in 0..cycle.len() {
                 let p = positions[cycle[k] as usize];
@@ -364,6 +394,28 @@ impl DualShape<'_> {
             .filter(|&f| self.face_edges[f].iter().any(|&c| inverted(c)))
             .collect()
     }
+
+    /// Whether the star triangulation of interface `f` has a (nearly) zero-area triangle.
+    fn is_degenerate(&self, positions: &[Vec3], f: usize) -> bool {
+        star_is_degenerate(positions, &self.faces[f], self.centre(positions, f))
+    }
+
+    /// Centres the outer walls of the inverted cells on their apex (`apexes[c]` for cell c,
+    /// see the module comment); returns how many walls changed.
+    fn centre_bent_walls(&mut self, positions: &[Vec3], apexes: &[Option<Vec3>]) -> usize {
+        let mut changed = 0;
+        for f in self.faces_of_inverted_cells(positions) {
+            let [c, e] = self.face_edges[f];
+            if e != self.exterior || self.apex[f].is_some() {
+                continue;
+            }
+            if let Some(apex) = apexes[c as usize] {
+                self.apex[f] = Some(apex);
+                changed += 1;
+            }
+        }
+        changed
+    }
 }
 
 /// The corner constraint can flatten an interface (e.g. two cells touching along a voxel
@@ -381,7 +433,7 @@ fn release_degenerate_corners(
     let mut released = vec![false; positions.len()];
     loop {
         let mut suspects: Vec<usize> = (0..shape.faces.len())
-            .filter(|&f| star_is_degenerate(positions, &shape.faces[f]))
+            .filter(|&f| shape.is_degenerate(positions, f))
             .collect();
         suspects.extend(shape.faces_of_inverted_cells(positions));
         let mut changed = false;
@@ -398,6 +450,52 @@ fn release_degenerate_corners(
         if !changed {
             return released.iter().filter(|&&r| r).count();
         }
+    }
+}
+
+/// The apex of the outer wall of every boundary cell (`None` for inner cells): the cell's
+/// position pushed along the outward normal of its boundary fan (the sum of its boundary
+/// triangles' area vectors) as [`dual_positions`] pushes the exterior dual vertices.
+fn wall_apexes(
+    closed: &ClosedComplex,
+    positions: &[Vec3],
+    mask: &TissueMask,
+    options: &DualOptions,
+) -> Vec<Option<Vec3>> {
+    let mut normals: Vec<Option<Vec3>> = vec![None; positions.len()];
+    for t in closed.tetrahedra.iter().filter(|t| t[3] == closed.exterior) {
+        let n = triangle_cross(
+            positions[t[0] as usize],
+            positions[t[1] as usize],
+            positions[t[2] as usize],
+        );
+        for &c in &t[..3] {
+            let sum = normals[c as usize].get_or_insert([0.0; 3]);
+            *sum = add(*sum, n);
+        }
+    }
+    normals
+        .iter()
+        .zip(positions)
+        .map(|(n, &x)| {
+            let n = normalize((*n)?);
+            if !options.surface_push || !n.iter().all(|v| v.is_finite()) {
+                return Some(x);
+            }
+            Some(push_to_surface(mask, x, n, options))
+        })
+        .collect()
+}
+
+/// `x` moved along unit `n` by ½·(1 − tanh(2·(d − centre)))·d, d the distance to the tissue
+/// surface (unmoved when no surface is found within the search distance).
+fn push_to_surface(mask: &TissueMask, x: Vec3, n: Vec3, options: &DualOptions) -> Vec3 {
+    match distance_to_surface(mask, x, n, options.surface_search) {
+        Some(d) => {
+            let s = 0.5 * (1.0 - (2.0 * (d - options.push_sigmoid_center)).tanh());
+            add(x, scale(n, s * d))
+        }
+        None => x,
     }
 }
 

@@ -1,5 +1,6 @@
 //! Triangulation of the dual interfaces into a [`TissueMesh`]: 'star' (a centre vertex at
-//! the mean of the polygon vertices, one triangle per polygon edge, as the reference) or
+//! the interface's star centre — the mean of the polygon vertices as the reference, or the
+//! apex of a bent outer wall, see [`super::dual`] — one triangle per polygon edge) or
 //! 'delaunay' (a constrained Delaunay triangulation with spade of the polygon projected on
 //! its best-fit plane; interfaces whose projection is not a simple polygon fall back to the
 //! star).
@@ -12,9 +13,11 @@ use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use super::dual::{DualComplex, check_distinct_positions};
 use crate::geometry::vec::{
-    Vec3, add, centroid, cross, dot, norm, normalize, scale, sub, triangle_area,
+    Vec3, add, centroid, cross, distance, dot, norm, normalize, scale, sub, triangle_area,
+    triangle_cross,
 };
 use crate::mesh::TissueMesh;
+use crate::mesh::invariants::signed_cell_volumes;
 use crate::{Error, ErrorKind, Result};
 
 /// How interfaces are triangulated.
@@ -33,19 +36,49 @@ pub const MIN_TRIANGLE_AREA: f64 = 1e-12;
 
 /// Triangulates every interface of `dual`. Fails when a triangle would be degenerate or two
 /// vertices coincide (never returns such a mesh).
+///
+/// With [`InterfaceTriangulation::Delaunay`], an interface falls back to the star (about
+/// [`DualComplex::face_centres`]) when it is an apex-centred outer wall, when its
+/// projection is not a simple polygon, when a Delaunay triangle is nearly flat (collinear
+/// vertices, e.g. dual vertices on collinear image corners), and when a cell bounded by
+/// it comes out inside out: a strongly non-planar polygon triangulated in its best-fit
+/// plane can fold its cell, which the star (checked by the dualization) does not.
 pub fn triangulate(dual: &DualComplex, method: InterfaceTriangulation) -> Result<TissueMesh> {
+    let face_count = dual.complex.count(2);
+    let mut star: Vec<bool> = (0..face_count)
+        .map(|f| method == InterfaceTriangulation::Star || dual.apex_centred[f])
+        .collect();
+    loop {
+        let (mesh, used_star) = build_mesh(dual, &star);
+        let folded = faces_of_inverted_cells(dual, &mesh, &used_star);
+        if folded.is_empty() {
+            check_triangles(&mesh)?;
+            check_distinct_positions(&mesh.vertices)?;
+            return Ok(mesh);
+        }
+        for f in folded {
+            star[f] = true;
+        }
+    }
+}
+
+/// The mesh with interface f star-triangulated where `star[f]`, else by constrained
+/// Delaunay when that succeeds; also returns which interfaces ended up as stars.
+fn build_mesh(dual: &DualComplex, star: &[bool]) -> (TissueMesh, Vec<bool>) {
     let mut mesh = TissueMesh {
         vertices: dual.positions.clone(),
         triangles: Vec::new(),
         triangle_cells: Vec::new(),
         exterior: dual.exterior,
     };
-    for f in 0..dual.complex.count(2) as u32 {
-        let cycle = dual.face_cycle(f);
-        let cells = dual.face_cells[f as usize];
-        let planar = match method {
-            InterfaceTriangulation::Star => None,
-            InterfaceTriangulation::Delaunay => polygon_cdt(&mesh.vertices, &cycle),
+    let mut used_star = star.to_vec();
+    for f in 0..star.len() {
+        let cycle = dual.face_cycle(f as u32);
+        let cells = dual.face_cells[f];
+        let planar = if star[f] {
+            None
+        } else {
+            polygon_cdt(&mesh.vertices, &cycle)
         };
         match planar {
             Some(triangles) => {
@@ -54,16 +87,30 @@ pub fn triangulate(dual: &DualComplex, method: InterfaceTriangulation) -> Result
                     mesh.triangle_cells.push(cells);
                 }
             }
-            None => add_star(&mut mesh, &cycle, cells),
+            None => {
+                used_star[f] = true;
+                add_star(&mut mesh, &cycle, cells, dual.face_centres[f]);
+            }
         }
     }
-    check_triangles(&mesh)?;
-    check_distinct_positions(&mesh.vertices)?;
-    Ok(mesh)
+    (mesh, used_star)
 }
 
-fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2]) {
-    let centre = centroid(cycle.iter().map(|&v| mesh.vertices[v as usize]));
+/// The Delaunay-triangulated interfaces (not in `used_star`) of the cells of `mesh` with a
+/// non-positive volume.
+fn faces_of_inverted_cells(
+    dual: &DualComplex,
+    mesh: &TissueMesh,
+    used_star: &[bool],
+) -> Vec<usize> {
+    let (labels, volumes) = signed_cell_volumes(mesh);
+    let inverted = |c: u32| labels.binary_search(&c).is_ok_and(|i| volumes[i] <= 0.0);
+    (0..used_star.len())
+        .filter(|&f| !used_star[f] && dual.face_cells[f].iter().any(|&c| inverted(c)))
+        .collect()
+}
+
+fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2], centre: Vec3) {
     let c = mesh.vertices.len() as u32;
     mesh.vertices.push(centre);
     for k in 0..cycle.len() {
@@ -158,9 +205,21 @@ fn polygon_cdt(vertices: &[Vec3], cycle: &[u32]) -> Option<Vec<[u32; 3]>> {
             continue;
         }
         // spade faces are counter-clockwise in (u, v), i.e. about n: the cycle's orientation.
-        triangles.push([cycle[ids[0]], cycle[ids[1]], cycle[ids[2]]]);
+        let triangle = [cycle[ids[0]], cycle[ids[1]], cycle[ids[2]]];
+        if is_nearly_flat(triangle.map(|v| vertices[v as usize])) {
+            return None;
+        }
+        triangles.push(triangle);
     }
     (triangles.len() == cycle.len() - 2).then_some(triangles)
+}
+
+/// Whether 2·area ≤ 1e-10·(longest edge)² (the dualization's degeneracy threshold).
+fn is_nearly_flat([a, b, c]: [Vec3; 3]) -> bool {
+    let longest = [distance(a, b), distance(b, c), distance(c, a)]
+        .into_iter()
+        .fold(0.0, f64::max);
+    norm(triangle_cross(a, b, c)) <= 1e-10 * longest * longest
 }
 
 /// Even-odd point-in-polygon test in 2D.
