@@ -1,6 +1,15 @@
 //! [`TissueMask`]: point queries on the tissue (all non-background voxels) of a label
 //! volume, plain or eroded by a ball, used by the carving criteria and by the push of the
 //! exterior dual vertices onto the tissue surface.
+//!
+//! The image box is a cut through the tissue, not its surface: the erosion of
+//! [`TissueMask::is_deep_tissue`] measures the distance to background voxels only, a ball
+//! voxel beyond the box counting as the nearest voxel inside (the image extended by
+//! replicating its faces). Without that, every point within the erosion radius of the box
+//! fails in a fully tiled image (a crop with no background, e.g. PlantSeg's), and carving
+//! eats the cells along the whole box; images with a background margin are unaffected.
+//! Plain point queries still treat the outside of the box as not tissue, so that edges and
+//! the surface push stop at the box.
 
 use crate::geometry::vec::Vec3;
 use crate::image::LabelVolume;
@@ -41,6 +50,14 @@ impl<'a> TissueMask<'a> {
         [0, 1, 2].map(|a| (p[a] / vs[a]).round() as isize)
     }
 
+    /// Whether the voxel nearest to `v` inside the image (the image extended by replicating
+    /// its faces) is tissue.
+    fn is_tissue_voxel_clamped(&self, v: [isize; 3]) -> bool {
+        let shape = self.volume.shape();
+        let [i, j, k] = [0, 1, 2].map(|a| v[a].clamp(0, shape[a] as isize - 1) as usize);
+        self.volume.label(i, j, k) != self.volume.background()
+    }
+
     fn is_tissue_voxel(&self, v: [isize; 3]) -> bool {
         let shape = self.volume.shape();
         if (0..3).any(|a| v[a] < 0 || v[a] >= shape[a] as isize) {
@@ -56,16 +73,17 @@ impl<'a> TissueMask<'a> {
         p.iter().all(|x| x.is_finite()) && self.is_tissue_voxel(self.voxel_of(p))
     }
 
-    /// Whether `p` falls in the tissue eroded by the ball: every voxel of the ball around
-    /// p's voxel is tissue.
+    /// Whether `p` falls in the tissue eroded by the ball: p's voxel is tissue and so is
+    /// every voxel of the ball around it, those beyond the image box counting as the
+    /// nearest voxel inside (see the module comment).
     pub fn is_deep_tissue(&self, p: Vec3) -> bool {
-        if !p.iter().all(|x| x.is_finite()) {
+        if !self.is_tissue(p) {
             return false;
         }
         let c = self.voxel_of(p);
         self.ball
             .iter()
-            .all(|o| self.is_tissue_voxel([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
+            .all(|o| self.is_tissue_voxel_clamped([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
     }
 
     /// Whether the segment ab stays in the tissue, sampled every half of the smallest voxel
