@@ -12,6 +12,17 @@
 //!   (sampled every half voxel). This replaces the reference's intersection test against a
 //!   marching-cubes surface: an edge crosses the tissue surface exactly when it passes
 //!   through background voxels.
+//!
+//! Tiled images (a crop inside the tissue, no background around it, e.g. PlantSeg's): the
+//! image box is a cut through the tissue, not its surface. The erosion of the exterior
+//! criterion ignores the box (see [`super::mask`]), and the distance and sliver criteria
+//! skip a boundary triangle that looks onto the box through tissue only (the ray from its
+//! centroid along its outward normal leaves the image without meeting background). The
+//! hull of the barycenters of cells cut by a box face is flat and coarse there because the
+//! cells are cut, not because it bridges a concavity of the tissue, and carving it would
+//! eat the cells along the whole box with nothing to stop it; the region between such a
+//! triangle and the box is tissue of these very cells. Triangles facing the tissue surface
+//! (background before the box) are carved as the reference does.
 
 use std::collections::HashMap;
 
@@ -19,7 +30,10 @@ use super::AdjacencyComplex;
 use super::mask::TissueMask;
 use crate::analysis::Corner;
 use crate::complex::{SimplicialComplex, from_tetrahedra};
-use crate::geometry::vec::{Vec3, distance, tetra_signed_volume, triangle_area};
+use crate::geometry::vec::{
+    Vec3, centroid, distance, dot, normalize, scale, sub, tetra_signed_volume, triangle_area,
+    triangle_cross,
+};
 use crate::image::LabelVolume;
 use crate::{Error, ErrorKind, Result};
 
@@ -287,14 +301,16 @@ fn triangle_fails(
 ) -> bool {
     let [a, b, c] = carver.complex.triangles[t as usize].map(|v| carver.point(v));
     let criteria = options.criteria;
+    let on_cut = on_box_cut(carver, t, tet, mask);
     if criteria.distance
+        && !on_cut
         && [distance(a, b), distance(b, c), distance(a, c)]
             .iter()
             .any(|&d| d > maximal_distance)
     {
         return true;
     }
-    if criteria.sliver {
+    if criteria.sliver && !on_cut {
         let [p, q, r, s] = carver.complex.tetrahedra[tet as usize].map(|v| carver.point(v));
         if eccentricity(p, q, r, s) > options.maximal_eccentricity {
             return true;
@@ -311,6 +327,26 @@ fn triangle_fails(
         && !(mask.segment_in_tissue(a, b)
             && mask.segment_in_tissue(b, c)
             && mask.segment_in_tissue(a, c))
+}
+
+/// Whether boundary triangle `t` of tetrahedron `tet` looks onto a cut of the tissue by
+/// the image box: the ray from its centroid along its outward normal (away from the
+/// tetrahedron's fourth vertex) leaves the image through tissue only.
+fn on_box_cut(carver: &Carver, t: u32, tet: u32, mask: &TissueMask) -> bool {
+    let tri = carver.complex.triangles[t as usize];
+    let [a, b, c] = tri.map(|v| carver.point(v));
+    let Some(&apex) = carver.complex.tetrahedra[tet as usize]
+        .iter()
+        .find(|v| !tri.contains(v))
+    else {
+        return false;
+    };
+    let g = centroid([a, b, c]);
+    let mut n = normalize(triangle_cross(a, b, c));
+    if dot(n, sub(carver.point(apex), g)) > 0.0 {
+        n = scale(n, -1.0);
+    }
+    mask.sees_box_through_tissue(g, n)
 }
 
 /// The vertices, the points at ¼, ½, ¾ of each edge and the centroid of triangle abc.

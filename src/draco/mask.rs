@@ -104,6 +104,32 @@ impl<'a> TissueMask<'a> {
         })
     }
 
+    /// Whether the ray from `x` along unit `n` leaves the image box without meeting a
+    /// non-tissue sample (sampled every half of the smallest voxel size): `x` looks onto
+    /// a cut of the tissue by the box, not onto its surface.
+    pub fn sees_box_through_tissue(&self, x: Vec3, n: Vec3) -> bool {
+        let shape = self.volume.shape();
+        let vs = self.volume.voxel_size();
+        let inside = |p: Vec3| {
+            (0..3).all(|a| p[a] >= -0.5 * vs[a] && p[a] <= (shape[a] as f64 - 0.5) * vs[a])
+        };
+        if !n.iter().all(|v| v.is_finite()) || n == [0.0; 3] {
+            return false;
+        }
+        let step = 0.5 * self.min_voxel_size();
+        let mut d = 0.0;
+        loop {
+            let p = [0, 1, 2].map(|a| x[a] + d * n[a]);
+            if !inside(p) {
+                return true;
+            }
+            if !self.is_tissue(p) {
+                return false;
+            }
+            d += step;
+        }
+    }
+
     /// The smallest voxel size (µm).
     pub fn min_voxel_size(&self) -> f64 {
         self.volume

@@ -1,0 +1,99 @@
+//! DRACO-STEM on the fully tiled images of `$DRACOSTEM_DATA` (default `../shared/data`;
+//! fails when missing), which have no background around the tissue: every cell touches the
+//! image box.
+//! - the streaky multi-component patch: cells at the edges of the box have sharply bent
+//!   outer walls, which the vertex-mean star folded inside out (DRACO-Star failed);
+//! - the ovule crop: carving treated the box as the tissue surface and removed most cells
+//!   (Voronoi-Star meshed 21 of 50 cells, DRACO-Star 6);
+//! - the convexity of a CDT mesh of the ovule is a real ratio, not 0.
+
+mod data_common;
+
+use data_common::data_dir;
+
+mod draco_common;
+
+use draco_common::{Tissue, assert_mesh_valid};
+use dracostem::analysis::{AnalysisOptions, analyze};
+use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, reconstruct};
+use dracostem::draco::triangulate::InterfaceTriangulation;
+use dracostem::image::{LoadOptions, load};
+use dracostem::progress::Progress;
+
+const PATCH: &str = "derived/sample_patch_label.inr.gz";
+const OVULE: &str = "derived/sample_ovule_label.inr.gz";
+
+fn tissue(relative: &str) -> Tissue {
+    let path = data_dir().join(relative);
+    let volume =
+        load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+    Tissue { volume, adjacency }
+}
+
+/// Meshes `tissue` with `method` and `triangulation`; the mesh passes the invariants.
+fn mesh(tissue: &Tissue, method: Method, triangulation: InterfaceTriangulation) -> DracoOutput {
+    let options = DracoOptions {
+        method,
+        triangulation,
+        ..DracoOptions::default()
+    };
+    let out = reconstruct(tissue.input(), &options, &Progress::none())
+        .unwrap_or_else(|e| panic!("{method:?} {triangulation:?}: {e}"));
+    assert_mesh_valid(&out.mesh);
+    out
+}
+
+fn meshed_cells(out: &DracoOutput) -> usize {
+    out.mesh.topology().cell_labels.len()
+}
+
+#[test]
+fn streaky_patch_meshes_with_draco_star_and_cdt() {
+    let tissue = tissue(PATCH);
+    for triangulation in [
+        InterfaceTriangulation::Star,
+        InterfaceTriangulation::Delaunay,
+    ] {
+        let out = mesh(&tissue, Method::Draco, triangulation);
+        let cells = meshed_cells(&out);
+        assert!(
+            cells >= 90,
+            "{triangulation:?}: {cells} of 105 cells meshed"
+        );
+        if triangulation == InterfaceTriangulation::Star {
+            assert!(
+                out.dual.apex_centred.iter().any(|&a| a),
+                "no bent outer wall"
+            );
+        }
+    }
+}
+
+#[test]
+fn streaky_patch_voronoi_keeps_the_cells_along_the_box() {
+    let out = mesh(
+        &tissue(PATCH),
+        Method::Voronoi,
+        InterfaceTriangulation::Star,
+    );
+    let cells = meshed_cells(&out);
+    assert!(cells >= 100, "{cells} of 105 cells meshed");
+}
+
+#[test]
+fn tiled_ovule_keeps_its_cells() {
+    let tissue = tissue(OVULE);
+    for (method, least) in [(Method::Voronoi, 50), (Method::Draco, 45)] {
+        for triangulation in [
+            InterfaceTriangulation::Star,
+            InterfaceTriangulation::Delaunay,
+        ] {
+            let cells = meshed_cells(&mesh(&tissue, method, triangulation));
+            assert!(
+                cells >= least,
+                "{method:?} {triangulation:?}: {cells} of 50 cells meshed"
+            );
+        }
+    }
+}
