@@ -51,23 +51,30 @@ fn meshed_cells(out: &DracoOutput) -> usize {
 #[test]
 fn streaky_patch_meshes_with_draco_star_and_cdt() {
     let tissue = tissue(PATCH);
-    for triangulation in [
-        InterfaceTriangulation::Star,
-        InterfaceTriangulation::Delaunay,
-    ] {
-        let out = mesh(&tissue, Method::Draco, triangulation);
-        let cells = meshed_cells(&out);
-        assert!(
-            cells >= 90,
-            "{triangulation:?}: {cells} of 105 cells meshed"
-        );
-        if triangulation == InterfaceTriangulation::Star {
+    let mut apex_walls = 0;
+    for seed in 0..4 {
+        for triangulation in [
+            InterfaceTriangulation::Star,
+            InterfaceTriangulation::Delaunay,
+        ] {
+            let options = DracoOptions {
+                method: Method::Draco,
+                triangulation,
+                seed,
+                ..DracoOptions::default()
+            };
+            let out = reconstruct(tissue.input(), &options, &Progress::none())
+                .unwrap_or_else(|e| panic!("seed {seed} {triangulation:?}: {e}"));
+            assert_mesh_valid(&out.mesh);
+            let cells = meshed_cells(&out);
             assert!(
-                out.dual.apex_centred.iter().any(|&a| a),
-                "no bent outer wall"
+                cells >= 90,
+                "seed {seed} {triangulation:?}: {cells} of 105 cells meshed"
             );
+            apex_walls += out.dual.apex_centred.iter().filter(|&&a| a).count();
         }
     }
+    assert!(apex_walls > 0, "no bent outer wall met");
 }
 
 #[test]
@@ -79,6 +86,11 @@ fn streaky_patch_voronoi_keeps_the_cells_along_the_box() {
     );
     let cells = meshed_cells(&out);
     assert!(cells >= 100, "{cells} of 105 cells meshed");
+    // The cells at the box edges have bent outer walls, centred on their apex.
+    assert!(
+        out.dual.apex_centred.iter().any(|&a| a),
+        "no bent outer wall"
+    );
 }
 
 #[test]
