@@ -111,7 +111,8 @@ impl<'a> TissueMask<'a> {
         let shape = self.volume.shape();
         let vs = self.volume.voxel_size();
         let inside = |p: Vec3| {
-            (0..3).all(|a| p[a] >= -0.5 * vs[a] && p[a] <= (shape[a] as f64 - 0.5) * vs[a])
+            // Strict: a point on the box face rounds to a voxel outside.
+            (0..3).all(|a| p[a] > -0.5 * vs[a] && p[a] < (shape[a] as f64 - 0.5) * vs[a])
         };
         if !n.iter().all(|v| v.is_finite()) || n == [0.0; 3] {
             return false;
@@ -137,5 +138,48 @@ impl<'a> TissueMask<'a> {
             .iter()
             .cloned()
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::LabelData;
+
+    /// A 10³ volume of 1 µm voxels, all tissue (label 2) but the background voxels listed.
+    fn volume(background: &[[usize; 3]]) -> LabelVolume {
+        let n = 10;
+        let mut data = vec![2u16; n * n * n];
+        for &[i, j, k] in background {
+            data[i + n * (j + n * k)] = 1;
+        }
+        LabelVolume::new([n; 3], [1.0; 3], 1, LabelData::U16(data)).unwrap()
+    }
+
+    #[test]
+    fn erosion_ignores_the_image_box_but_not_background_voxels() {
+        let tiled = volume(&[]);
+        let mask = TissueMask::new(&tiled, 1.5);
+        // At the corner voxel of a fully tiled image: deep tissue (the box is a cut).
+        assert!(mask.is_deep_tissue([0.0, 0.0, 0.0]));
+        assert!(mask.is_deep_tissue([9.0, 4.0, 0.0]));
+        // Outside the box: not tissue at all.
+        assert!(!mask.is_deep_tissue([-1.0, 4.0, 4.0]));
+        assert!(!mask.is_tissue([10.0, 4.0, 4.0]));
+        let holed = volume(&[[5, 5, 5]]);
+        let mask = TissueMask::new(&holed, 1.5);
+        assert!(!mask.is_deep_tissue([4.0, 5.0, 5.0]));
+        assert!(mask.is_deep_tissue([2.0, 5.0, 5.0]));
+    }
+
+    #[test]
+    fn rays_see_the_box_through_tissue_only() {
+        let holed = volume(&[[5, 5, 8]]);
+        let mask = TissueMask::new(&holed, 0.0);
+        assert!(mask.sees_box_through_tissue([5.0, 5.0, 5.0], [1.0, 0.0, 0.0]));
+        assert!(mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0, 0.0, -1.0]));
+        // Towards +z the ray meets the background voxel (5, 5, 8) before the box.
+        assert!(!mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0, 0.0, 1.0]));
+        assert!(!mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0; 3]));
     }
 }

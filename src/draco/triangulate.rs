@@ -280,4 +280,24 @@ mod tests {
         }
         assert!((area - 3.0).abs() < 1e-12);
     }
+
+    #[test]
+    fn cdt_rejects_nearly_flat_triangles_of_collinear_vertices() {
+        // A quadrilateral whose vertices 0, 1, 2 are collinear up to rounding: the only
+        // triangle on them would be flat, so the CDT gives up (the star is used instead).
+        let pts: Vec<Vec3> = vec![
+            [40.5, 159.5, 31.5],
+            [50.0, 154.75, 31.5],
+            [51.166666666666664, 154.16666666666666, 31.5],
+            [45.0, 170.0, 31.5],
+        ];
+        let cycle: Vec<u32> = (0..4).collect();
+        let flat = is_nearly_flat([pts[0], pts[1], pts[2]]);
+        assert!(flat);
+        if let Some(triangles) = polygon_cdt(&pts, &cycle) {
+            for t in triangles {
+                assert!(!is_nearly_flat(t.map(|v| pts[v as usize])), "{t:?}");
+            }
+        }
+    }
 }
