@@ -66,6 +66,11 @@ fn cell_vertices(mesh: &TissueMesh, topology: &MeshTopology, c: usize) -> Vec<u3
 /// formula): 1 − Σ(V_hull − V) / ΣV = 1 − mean(V_hull − V)/mean(V), clamped to [0, 1].
 /// V is the signed volume of [`cell_volumes`], V_hull the exact convex hull volume of the
 /// cell's vertices.
+///
+/// The global figure is 2 − ΣV_hull/ΣV before clamping, so it is 0 as soon as the cells
+/// fill on average less than half of their hulls (e.g. the 21-cell Voronoi-CDT mesh of the
+/// badly carved tiled ovule: ΣV_hull/ΣV = 2.02, per-cell ratios 0.18–1); that is the
+/// reference formula saturating, not a degenerate hull (a valid mesh has no flat cell).
 pub(crate) fn cell_convexity(
     mesh: &TissueMesh,
     topology: &MeshTopology,
