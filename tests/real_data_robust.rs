@@ -5,7 +5,8 @@
 //!   outer walls, which the vertex-mean star folded inside out (DRACO-Star failed);
 //! - the ovule crop: carving treated the box as the tissue surface and removed most cells
 //!   (Voronoi-Star meshed 21 of 50 cells, DRACO-Star 6);
-//! - the convexity of a CDT mesh of the ovule is a real ratio, not 0.
+//! - the cell convexity of the Voronoi-CDT mesh of the ovule is a real ratio (it saturated
+//!   at 0 on the 21 badly carved cells).
 
 mod data_common;
 
@@ -19,6 +20,7 @@ use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, reconstruct}
 use dracostem::draco::triangulate::InterfaceTriangulation;
 use dracostem::image::{LoadOptions, load};
 use dracostem::progress::Progress;
+use dracostem::quality::{Estimator, QualityOptions, compute_intrinsic};
 
 const PATCH: &str = "derived/sample_patch_label.inr.gz";
 const OVULE: &str = "derived/sample_ovule_label.inr.gz";
@@ -108,4 +110,21 @@ fn tiled_ovule_keeps_its_cells() {
             );
         }
     }
+}
+
+#[test]
+fn tiled_ovule_voronoi_cdt_convexity_is_a_real_ratio() {
+    // Before the carving fix the 21 cells kept were bent slivers filling on average less
+    // than half their hulls, and the reference formula 2 − ΣV_hull/ΣV saturated at 0.
+    let out = mesh(
+        &tissue(OVULE),
+        Method::Voronoi,
+        InterfaceTriangulation::Delaunay,
+    );
+    let quality = compute_intrinsic(&out.mesh, &QualityOptions::default()).unwrap();
+    let convexity = quality.get(Estimator::CellConvexity).unwrap();
+    assert!(convexity > 0.2, "cell convexity {convexity}");
+    let per_cell = quality.cell_values(Estimator::CellConvexity).unwrap();
+    assert_eq!(per_cell.values.len(), 50);
+    assert!(per_cell.values.iter().all(|&v| v > 0.0 && v <= 1.0));
 }
