@@ -1,6 +1,15 @@
 //! [`TissueMask`]: point queries on the tissue (all non-background voxels) of a label
 //! volume, plain or eroded by a ball, used by the carving criteria and by the push of the
 //! exterior dual vertices onto the tissue surface.
+//!
+//! The image box is a cut through the tissue, not its surface: the erosion of
+//! [`TissueMask::is_deep_tissue`] measures the distance to background voxels only, a ball
+//! voxel beyond the box counting as the nearest voxel inside (the image extended by
+//! replicating its faces). Without that, every point within the erosion radius of the box
+//! fails in a fully tiled image (a crop with no background, e.g. PlantSeg's), and carving
+//! eats the cells along the whole box; images with a background margin are unaffected.
+//! Plain point queries still treat the outside of the box as not tissue, so that edges and
+//! the surface push stop at the box.
 
 use crate::geometry::vec::Vec3;
 use crate::image::LabelVolume;
@@ -41,6 +50,14 @@ impl<'a> TissueMask<'a> {
         [0, 1, 2].map(|a| (p[a] / vs[a]).round() as isize)
     }
 
+    /// Whether the voxel nearest to `v` inside the image (the image extended by replicating
+    /// its faces) is tissue.
+    fn is_tissue_voxel_clamped(&self, v: [isize; 3]) -> bool {
+        let shape = self.volume.shape();
+        let [i, j, k] = [0, 1, 2].map(|a| v[a].clamp(0, shape[a] as isize - 1) as usize);
+        self.volume.label(i, j, k) != self.volume.background()
+    }
+
     fn is_tissue_voxel(&self, v: [isize; 3]) -> bool {
         let shape = self.volume.shape();
         if (0..3).any(|a| v[a] < 0 || v[a] >= shape[a] as isize) {
@@ -56,16 +73,17 @@ impl<'a> TissueMask<'a> {
         p.iter().all(|x| x.is_finite()) && self.is_tissue_voxel(self.voxel_of(p))
     }
 
-    /// Whether `p` falls in the tissue eroded by the ball: every voxel of the ball around
-    /// p's voxel is tissue.
+    /// Whether `p` falls in the tissue eroded by the ball: p's voxel is tissue and so is
+    /// every voxel of the ball around it, those beyond the image box counting as the
+    /// nearest voxel inside (see the module comment).
     pub fn is_deep_tissue(&self, p: Vec3) -> bool {
-        if !p.iter().all(|x| x.is_finite()) {
+        if !self.is_tissue(p) {
             return false;
         }
         let c = self.voxel_of(p);
         self.ball
             .iter()
-            .all(|o| self.is_tissue_voxel([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
+            .all(|o| self.is_tissue_voxel_clamped([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
     }
 
     /// Whether the segment ab stays in the tissue, sampled every half of the smallest voxel
@@ -86,6 +104,33 @@ impl<'a> TissueMask<'a> {
         })
     }
 
+    /// Whether the ray from `x` along unit `n` leaves the image box without meeting a
+    /// non-tissue sample (sampled every half of the smallest voxel size): `x` looks onto
+    /// a cut of the tissue by the box, not onto its surface.
+    pub fn sees_box_through_tissue(&self, x: Vec3, n: Vec3) -> bool {
+        let shape = self.volume.shape();
+        let vs = self.volume.voxel_size();
+        let inside = |p: Vec3| {
+            // Strict: a point on the box face rounds to a voxel outside.
+            (0..3).all(|a| p[a] > -0.5 * vs[a] && p[a] < (shape[a] as f64 - 0.5) * vs[a])
+        };
+        if !n.iter().all(|v| v.is_finite()) || n == [0.0; 3] {
+            return false;
+        }
+        let step = 0.5 * self.min_voxel_size();
+        let mut d = 0.0;
+        loop {
+            let p = [0, 1, 2].map(|a| x[a] + d * n[a]);
+            if !inside(p) {
+                return true;
+            }
+            if !self.is_tissue(p) {
+                return false;
+            }
+            d += step;
+        }
+    }
+
     /// The smallest voxel size (µm).
     pub fn min_voxel_size(&self) -> f64 {
         self.volume
@@ -93,5 +138,48 @@ impl<'a> TissueMask<'a> {
             .iter()
             .cloned()
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::LabelData;
+
+    /// A 10³ volume of 1 µm voxels, all tissue (label 2) but the background voxels listed.
+    fn volume(background: &[[usize; 3]]) -> LabelVolume {
+        let n = 10;
+        let mut data = vec![2u16; n * n * n];
+        for &[i, j, k] in background {
+            data[i + n * (j + n * k)] = 1;
+        }
+        LabelVolume::new([n; 3], [1.0; 3], 1, LabelData::U16(data)).unwrap()
+    }
+
+    #[test]
+    fn erosion_ignores_the_image_box_but_not_background_voxels() {
+        let tiled = volume(&[]);
+        let mask = TissueMask::new(&tiled, 1.5);
+        // At the corner voxel of a fully tiled image: deep tissue (the box is a cut).
+        assert!(mask.is_deep_tissue([0.0, 0.0, 0.0]));
+        assert!(mask.is_deep_tissue([9.0, 4.0, 0.0]));
+        // Outside the box: not tissue at all.
+        assert!(!mask.is_deep_tissue([-1.0, 4.0, 4.0]));
+        assert!(!mask.is_tissue([10.0, 4.0, 4.0]));
+        let holed = volume(&[[5, 5, 5]]);
+        let mask = TissueMask::new(&holed, 1.5);
+        assert!(!mask.is_deep_tissue([4.0, 5.0, 5.0]));
+        assert!(mask.is_deep_tissue([2.0, 5.0, 5.0]));
+    }
+
+    #[test]
+    fn rays_see_the_box_through_tissue_only() {
+        let holed = volume(&[[5, 5, 8]]);
+        let mask = TissueMask::new(&holed, 0.0);
+        assert!(mask.sees_box_through_tissue([5.0, 5.0, 5.0], [1.0, 0.0, 0.0]));
+        assert!(mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0, 0.0, -1.0]));
+        // Towards +z the ray meets the background voxel (5, 5, 8) before the box.
+        assert!(!mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0, 0.0, 1.0]));
+        assert!(!mask.sees_box_through_tissue([5.0, 5.0, 5.0], [0.0; 3]));
     }
 }
