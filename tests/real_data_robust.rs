@@ -128,3 +128,29 @@ fn tiled_ovule_voronoi_cdt_convexity_is_a_real_ratio() {
     assert_eq!(per_cell.values.len(), 50);
     assert!(per_cell.values.iter().all(|&v| v > 0.0 && v <= 1.0));
 }
+
+#[test]
+fn only_the_tiled_crops_have_their_box_treated_as_a_cut() {
+    use dracostem::draco::mask::TissueMask;
+    for (relative, tiled) in [
+        (PATCH, true),
+        (OVULE, true),
+        (
+            "vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz",
+            false,
+        ),
+        ("vplants/mars_alt_test/seg_2_ok.inr.gz", false),
+        (
+            "vplants/tissue_meta_display_stack/segmentation.inr.gz",
+            false,
+        ),
+    ] {
+        let path = data_dir().join(relative);
+        let volume = load(&path, &LoadOptions::default()).unwrap();
+        assert_eq!(
+            TissueMask::new(&volume, 0.6).box_is_cut(),
+            tiled,
+            "{relative}"
+        );
+    }
+}

@@ -13,8 +13,8 @@
 //!   marching-cubes surface: an edge crosses the tissue surface exactly when it passes
 //!   through background voxels.
 //!
-//! Tiled images (a crop inside the tissue, no background around it, e.g. PlantSeg's): the
-//! image box is a cut through the tissue, not its surface. The erosion of the exterior
+//! Tiled images (a crop inside the tissue, no background on the box faces, e.g. PlantSeg's;
+//! [`TissueMask::box_is_cut`]): the image box is a cut through the tissue, not its surface. The erosion of the exterior
 //! criterion ignores the box (see [`super::mask`]), and the distance and sliver criteria
 //! skip a boundary triangle that looks onto the box through tissue only (the ray from its
 //! centroid along its outward normal leaves the image without meeting background). The
@@ -333,6 +333,9 @@ fn triangle_fails(
 /// the image box: the ray from its centroid along its outward normal (away from the
 /// tetrahedron's fourth vertex) leaves the image through tissue only.
 fn on_box_cut(carver: &Carver, t: u32, tet: u32, mask: &TissueMask) -> bool {
+    if !mask.box_is_cut() {
+        return false;
+    }
     let tri = carver.complex.triangles[t as usize];
     let [a, b, c] = tri.map(|v| carver.point(v));
     let Some(&apex) = carver.complex.tetrahedra[tet as usize]

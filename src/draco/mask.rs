@@ -2,14 +2,17 @@
 //! volume, plain or eroded by a ball, used by the carving criteria and by the push of the
 //! exterior dual vertices onto the tissue surface.
 //!
-//! The image box is a cut through the tissue, not its surface: the erosion of
-//! [`TissueMask::is_deep_tissue`] measures the distance to background voxels only, a ball
-//! voxel beyond the box counting as the nearest voxel inside (the image extended by
-//! replicating its faces). Without that, every point within the erosion radius of the box
-//! fails in a fully tiled image (a crop with no background, e.g. PlantSeg's), and carving
-//! eats the cells along the whole box; images with a background margin are unaffected.
-//! Plain point queries still treat the outside of the box as not tissue, so that edges and
-//! the surface push stop at the box.
+//! Tiled images: when few voxels of the image box faces are background
+//! ([`TILED_FACE_BACKGROUND`]), the image is a crop inside the tissue (e.g. PlantSeg's) and
+//! the box is a cut through the tissue, not its surface ([`TissueMask::box_is_cut`]). Then
+//! the erosion of [`TissueMask::is_deep_tissue`] measures the distance to background voxels
+//! only, a ball voxel beyond the box counting as the nearest voxel inside (the image
+//! extended by replicating its faces). Without that, every point within the erosion radius
+//! of the box fails, and carving eats the cells along the whole box. Images with background
+//! around the tissue (meristems, even when a stack face cuts the tissue) keep the
+//! reference's behaviour: the outside of the box is not tissue. Plain point queries always
+//! treat the outside of the box as not tissue, so that edges and the surface push stop at
+//! the box.
 
 use crate::geometry::vec::Vec3;
 use crate::image::LabelVolume;
@@ -21,6 +24,34 @@ use crate::image::LabelVolume;
 pub struct TissueMask<'a> {
     volume: &'a LabelVolume,
     ball: Vec<[isize; 3]>,
+    box_is_cut: bool,
+}
+
+/// Largest fraction of background voxels on the image box faces for which the image counts
+/// as tiled (its box a cut through the tissue). Measured on the shared data: tiled crops
+/// 0.03 % (PlantSeg ovule) and 2.7 % (3D U-Net patch, an inner unlabelled pocket reaching
+/// the box); meristem stacks 33–100 %.
+pub const TILED_FACE_BACKGROUND: f64 = 0.1;
+
+/// Whether at most [`TILED_FACE_BACKGROUND`] of the voxels on the faces of the image box
+/// are background.
+fn faces_are_tissue(volume: &LabelVolume) -> bool {
+    let [nx, ny, nz] = volume.shape();
+    let background = volume.background();
+    let (mut total, mut outside) = (0u64, 0u64);
+    for k in 0..nz {
+        for j in 0..ny {
+            let on_face = k == 0 || k + 1 == nz || j == 0 || j + 1 == ny;
+            let step = if on_face { 1 } else { (nx - 1).max(1) };
+            let mut i = 0;
+            while i < nx {
+                total += 1;
+                outside += u64::from(volume.label(i, j, k) == background);
+                i += step;
+            }
+        }
+    }
+    outside as f64 <= TILED_FACE_BACKGROUND * total as f64
 }
 
 impl<'a> TissueMask<'a> {
@@ -41,7 +72,17 @@ impl<'a> TissueMask<'a> {
                 }
             }
         }
-        TissueMask { volume, ball }
+        TissueMask {
+            volume,
+            ball,
+            box_is_cut: faces_are_tissue(volume),
+        }
+    }
+
+    /// Whether the image is tiled (see the module comment): its box is a cut through the
+    /// tissue rather than the tissue surface.
+    pub fn box_is_cut(&self) -> bool {
+        self.box_is_cut
     }
 
     /// The voxel nearest to `p`, as signed indices (may be outside the image).
@@ -74,16 +115,21 @@ impl<'a> TissueMask<'a> {
     }
 
     /// Whether `p` falls in the tissue eroded by the ball: p's voxel is tissue and so is
-    /// every voxel of the ball around it, those beyond the image box counting as the
-    /// nearest voxel inside (see the module comment).
+    /// every voxel of the ball around it; beyond the image box, a ball voxel is not tissue,
+    /// or for a tiled image counts as the nearest voxel inside (see the module comment).
     pub fn is_deep_tissue(&self, p: Vec3) -> bool {
         if !self.is_tissue(p) {
             return false;
         }
         let c = self.voxel_of(p);
-        self.ball
-            .iter()
-            .all(|o| self.is_tissue_voxel_clamped([c[0] + o[0], c[1] + o[1], c[2] + o[2]]))
+        self.ball.iter().all(|o| {
+            let v = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+            if self.box_is_cut {
+                self.is_tissue_voxel_clamped(v)
+            } else {
+                self.is_tissue_voxel(v)
+            }
+        })
     }
 
     /// Whether the segment ab stays in the tissue, sampled every half of the smallest voxel
@@ -154,6 +200,22 @@ mod tests {
             data[i + n * (j + n * k)] = 1;
         }
         LabelVolume::new([n; 3], [1.0; 3], 1, LabelData::U16(data)).unwrap()
+    }
+
+    #[test]
+    fn only_images_without_background_on_the_box_are_tiled() {
+        let tiled = volume(&[]);
+        assert!(TissueMask::new(&tiled, 1.5).box_is_cut());
+        // Background on one whole face of the box: tissue with a surface.
+        let face: Vec<[usize; 3]> = (0..10)
+            .flat_map(|j| (0..10).map(move |i| [i, j, 9]))
+            .collect();
+        let surfaced = volume(&face);
+        let mask = TissueMask::new(&surfaced, 1.5);
+        assert!(!mask.box_is_cut());
+        // The box is then the tissue's boundary for the erosion, as in the reference.
+        assert!(!mask.is_deep_tissue([0.0, 4.0, 4.0]));
+        assert!(mask.is_deep_tissue([4.0, 4.0, 4.0]));
     }
 
     #[test]
