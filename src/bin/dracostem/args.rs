@@ -125,7 +125,7 @@ fn metavar(name: &str) -> &'static str {
 
 /// Formats `specs` as help lines.
 pub fn help_lines(specs: &[OptSpec]) -> String {
-    specs
+    let names: Vec<String> = specs
         .iter()
         .map(|s| {
             let name = if s.name.len() == 1 {
@@ -133,13 +133,18 @@ pub fn help_lines(specs: &[OptSpec]) -> String {
             } else {
                 format!("--{}", s.name)
             };
-            let name = if s.takes_value {
+            if s.takes_value {
                 format!("{name} {}", metavar(s.name))
             } else {
                 name
-            };
-            format!("  {name:<28} {}\n", s.help)
+            }
         })
+        .collect();
+    let width = names.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    names
+        .iter()
+        .zip(specs)
+        .map(|(name, s)| format!("  {name:<width$}  {}\n", s.help))
         .collect()
 }
 
