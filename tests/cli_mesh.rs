@@ -108,6 +108,9 @@ fn mesh_defaults_to_draco_star() {
     ]));
     assert_eq!(json.get("method"), &cli_common::Json::Str("draco".into()));
     assert!(json.get("seconds").get("optimize").num() > 0.0);
+    // The embedding check runs and reports a count (see mesh::intersections).
+    let crossings = json.get("crossing_triangle_pairs").num();
+    assert!(crossings < json.get("triangles").num(), "{crossings}");
 }
 
 #[test]

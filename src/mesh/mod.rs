@@ -4,6 +4,7 @@
 //! properties live here too.
 
 pub mod curvature;
+pub mod intersections;
 pub mod invariants;
 pub mod orient;
 pub mod properties;

@@ -11,6 +11,7 @@ use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct};
 use dracostem::draco::triangulate::InterfaceTriangulation;
 use dracostem::image::{LoadOptions, load};
 use dracostem::io::{Format, WriteOptions, write_with};
+use dracostem::mesh::intersections::crossing_triangle_pairs;
 use dracostem::mesh::invariants;
 use dracostem::progress::Progress;
 use std::path::Path;
@@ -150,6 +151,7 @@ pub fn run(raw: &[String]) -> CliResult {
         quality::write_report(&name, mesh, &volume, &adjacency, Path::new(dir))?;
     }
     let topo = mesh.topology();
+    let (crossings, crossing_seconds) = timed(|| crossing_triangle_pairs(mesh));
     let t = &output_mesh.timings;
     let seconds = Json::object()
         .with("load", load_seconds)
@@ -159,7 +161,8 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("optimize", t.optimize.as_secs_f64())
         .with("dual", t.dual.as_secs_f64())
         .with("triangulate", t.triangulate.as_secs_f64())
-        .with("write", write_seconds);
+        .with("write", write_seconds)
+        .with("intersections", crossing_seconds);
     let summary = Json::object()
         .with("output", output.display().to_string())
         .with(
@@ -186,6 +189,7 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("junction_edges", topo.junction_edges.len())
         .with("corners", topo.corners().len())
         .with("tetrahedra", output_mesh.complex.tetrahedra.len())
+        .with("crossing_triangle_pairs", crossings.len())
         .with("seconds", seconds);
     if args.flag("json") {
         println!("{}", summary.to_text());
@@ -200,6 +204,14 @@ pub fn run(raw: &[String]) -> CliResult {
             topo.cell_labels.len(),
             adjacency.cells.len()
         );
+        if !crossings.is_empty() {
+            eprintln!(
+                "note: {} pairs of triangles cross each other (cells interpenetrate slightly \
+                 where dual vertices were moved); the mesh is valid topologically but not \
+                 embedded",
+                crossings.len()
+            );
+        }
     }
     Ok(())
 }
