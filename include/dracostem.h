@@ -1050,7 +1050,10 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
  * or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
  * `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
- * integer, default 3), `triangulation` (star/cdt). An unknown key or a malformed value gives
+ * integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
+ * `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
+ * `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint` and
+ * `surface_push` (true/false, default true). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety

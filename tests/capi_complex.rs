@@ -634,3 +634,51 @@ fn layer_triangles_are_copied_with_a_size_query() {
         dracostem_tissue_free(tissue);
     }
 }
+
+#[test]
+fn pipeline_parameters_reach_the_steps_through_option_keys() {
+    let volume = small_dome();
+    let tissue = tissue_of(&volume);
+    let mesh_with = |pairs: &[(&str, &str)]| {
+        let opts = options(pairs);
+        let mut mesh = ptr::null_mut();
+        unsafe {
+            assert_eq!(
+                dracostem_tissue_mesh(tissue, opts, None, ptr::null_mut(), &mut mesh),
+                dracostem_status::Ok
+            );
+            let arrays = mesh_arrays(mesh);
+            dracostem_mesh_free(mesh);
+            dracostem_options_free(opts);
+            arrays
+        }
+    };
+    let reference = mesh_with(&[("method", "voronoi")]);
+    assert_eq!(
+        reference,
+        mesh_with(&[("method", "voronoi"), ("delaunay_z_scale", "1")])
+    );
+    // Without the corner constraint the dual vertices stay at their computed positions.
+    let free = mesh_with(&[("method", "voronoi"), ("corner_constraint", "false")]);
+    assert_eq!(free.1.len(), reference.1.len(), "same triangles");
+    assert_ne!(free.0, reference.0, "other vertex positions");
+    // Malformed values are refused and leave the options as they were.
+    let opts = options(&[]);
+    unsafe {
+        for (key, value) in [
+            ("delaunay_z_scale", "0"),
+            ("carve_maximal_eccentricity", "1.5"),
+            ("carve_maximal_distance", "-3"),
+            ("surface_push", "maybe"),
+        ] {
+            let (k, v) = (CString::new(key).unwrap(), CString::new(value).unwrap());
+            assert_eq!(
+                dracostem_options_set(opts, k.as_ptr(), v.as_ptr()),
+                dracostem_status::InvalidArgument,
+                "{key} = {value}"
+            );
+        }
+        dracostem_options_free(opts);
+        dracostem_tissue_free(tissue);
+    }
+}

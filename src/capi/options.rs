@@ -35,6 +35,10 @@ pub(crate) struct OptionValues {
     pub optimize_cycles: Option<usize>,
     /// Interface triangulation: star or constrained Delaunay.
     pub triangulation: InterfaceTriangulation,
+    /// The other pipeline parameters (Delaunay z scale, carving, dualization), starting
+    /// from the reference defaults; method, seed, cycles and triangulation come from the
+    /// fields above.
+    pub pipeline: DracoOptions,
 }
 
 impl HandleType for dracostem_options {
@@ -78,7 +82,48 @@ pub(crate) const OPTION_KEYS: &[(&str, &str)] = &[
         "triangulation",
         "interface triangulation: star or cdt (constrained Delaunay; default star)",
     ),
+    (
+        "delaunay_z_scale",
+        "factor applied to z before the Delaunay step, a positive number (default 1; reference 0.7)",
+    ),
+    (
+        "carve_erosion_radius",
+        "erosion of the tissue mask for the carving's exterior criterion, µm (default 0.6)",
+    ),
+    (
+        "carve_maximal_distance",
+        "longest kept edge in µm, or \"auto\": the 99th percentile of image corner pair distances (default auto)",
+    ),
+    (
+        "carve_maximal_eccentricity",
+        "largest kept tetrahedron eccentricity in (0, 1] (default 0.95)",
+    ),
+    (
+        "corner_constraint",
+        "snap dual vertices to the image corners of the same 4 cells: true or false (default true)",
+    ),
+    (
+        "surface_push",
+        "push the exterior dual vertices onto the tissue surface: true or false (default true)",
+    ),
 ];
+
+/// A finite number in `range`, for option `key`.
+fn parse_real(key: &str, value: &str, range: std::ops::RangeInclusive<f64>) -> CallResult<f64> {
+    match value.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && range.contains(&v) => Ok(v),
+        _ => Err(Failure::invalid(format!(
+            "option `{key}`: `{value}` is not a number in [{}, {}]",
+            range.start(),
+            range.end()
+        ))),
+    }
+}
+
+/// A positive finite number, for option `key`.
+fn parse_positive(key: &str, value: &str) -> CallResult<f64> {
+    parse_real(key, value, f64::MIN_POSITIVE..=f64::MAX)
+}
 
 fn parse_number<T: std::str::FromStr>(key: &str, value: &str) -> CallResult<T> {
     value.trim().parse().map_err(|_| {
@@ -158,6 +203,24 @@ impl OptionValues {
             "method" => self.method = parse_method(value)?,
             "optimize_cycles" => self.optimize_cycles = Some(parse_number(key, value)?),
             "triangulation" => self.triangulation = parse_triangulation(value)?,
+            "delaunay_z_scale" => self.pipeline.delaunay_z_scale = parse_positive(key, value)?,
+            "carve_erosion_radius" => {
+                self.pipeline.carve.erosion_radius = parse_real(key, value, 0.0..=f64::MAX)?
+            }
+            "carve_maximal_distance" => {
+                self.pipeline.carve.maximal_distance = match value.trim() {
+                    "auto" => None,
+                    _ => Some(parse_positive(key, value)?),
+                }
+            }
+            "carve_maximal_eccentricity" => {
+                self.pipeline.carve.maximal_eccentricity =
+                    parse_real(key, value, f64::MIN_POSITIVE..=1.0)?
+            }
+            "corner_constraint" => {
+                self.pipeline.dual.cell_corner_constraint = parse_bool(key, value)?
+            }
+            "surface_push" => self.pipeline.dual.surface_push = parse_bool(key, value)?,
             _ => {
                 let known: Vec<&str> = OPTION_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(Failure::invalid(format!(
@@ -169,8 +232,8 @@ impl OptionValues {
         Ok(())
     }
 
-    /// The pipeline options these values select (method, seed, annealing cycles,
-    /// triangulation; the other pipeline parameters at their defaults).
+    /// The pipeline options these values select: method, seed, annealing cycles and
+    /// triangulation from their keys, the rest from [`OptionValues::pipeline`].
     pub(crate) fn draco_options(&self) -> DracoOptions {
         let defaults = OptimizeOptions::default();
         DracoOptions {
@@ -181,7 +244,7 @@ impl OptionValues {
                 ..defaults
             },
             triangulation: self.triangulation,
-            ..DracoOptions::default()
+            ..self.pipeline.clone()
         }
     }
 }
@@ -223,7 +286,10 @@ pub unsafe extern "C" fn dracostem_options_free(
 /// `background` (unsigned integer), `memory_limit` (bytes), `voxel_size` ("vx,vy,vz" in µm
 /// or "file"), `seed` (unsigned integer), `margin_voxels` (unsigned integer, default 5),
 /// `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
-/// integer, default 3), `triangulation` (star/cdt). An unknown key or a malformed value gives
+/// integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
+/// `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
+/// `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint` and
+/// `surface_push` (true/false, default true). An unknown key or a malformed value gives
 /// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
 ///
 /// # Safety
