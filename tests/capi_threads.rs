@@ -87,16 +87,22 @@ fn threads_with_their_own_handles_get_the_single_threaded_mesh() {
     let (shape, voxel) = (volume.shape(), volume.voxel_size());
     let reference = mesh_once(&labels, shape, voxel);
     assert!(reference.1.len() > 300);
-    let results: Vec<(Vec<f64>, Vec<u32>)> = std::thread::scope(|scope| {
+    let results: Vec<Vec<(Vec<f64>, Vec<u32>)>> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..4)
-            .map(|_| scope.spawn(|| (0..3).map(|_| mesh_once(&labels, shape, voxel)).last()))
+            .map(|_| {
+                scope.spawn(|| {
+                    (0..3)
+                        .map(|_| mesh_once(&labels, shape, voxel))
+                        .collect::<Vec<_>>()
+                })
+            })
             .collect();
         workers
             .into_iter()
-            .map(|w| w.join().expect("no panic").expect("three runs"))
+            .map(|w| w.join().expect("no panic"))
             .collect()
     });
-    for result in results {
-        assert_eq!(result, reference);
+    for result in results.iter().flatten() {
+        assert_eq!(result, &reference);
     }
 }
