@@ -6,7 +6,8 @@
 //!   through trailing out-params, only on success;
 //! - each handle type has one constructor family and one `_free`, which accepts NULL;
 //!   freed, foreign or wrong-type handles are detected and give
-//!   `DRACOSTEM_STATUS_INVALID_HANDLE`;
+//!   `DRACOSTEM_STATUS_INVALID_HANDLE` (a registry of live addresses: a freed pointer
+//!   whose memory a new handle of the same type reuses is taken for that handle);
 //! - the message of a failed call (with file, label, dimension...) is stored in the handles
 //!   it was given (subject and options) and read with the `*_last_error` functions;
 //! - a Rust panic never crosses the boundary: it becomes `DRACOSTEM_STATUS_PANIC`;
