@@ -63,7 +63,11 @@ fn check_mutations(original: &Path, rounds: usize, seed: u64) {
             }
         }
     }
-    assert!(failed > 0, "{}: no mutation was refused", original.display());
+    assert!(
+        failed > 0,
+        "{}: no mutation was refused",
+        original.display()
+    );
     assert!(failed + loaded <= rounds);
 }
 
