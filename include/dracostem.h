@@ -1052,8 +1052,8 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
  * integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
  * `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
- * `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint` and
- * `surface_push` (true/false, default true). An unknown key or a malformed value gives
+ * `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint`,
+ * `surface_push` and `untangle` (true/false, default true). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety

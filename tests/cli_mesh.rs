@@ -108,9 +108,17 @@ fn mesh_defaults_to_draco_star() {
     ]));
     assert_eq!(json.get("method"), &cli_common::Json::Str("draco".into()));
     assert!(json.get("seconds").get("optimize").num() > 0.0);
-    // The embedding check runs and reports a count (see mesh::intersections).
-    let crossings = json.get("crossing_triangle_pairs").num();
-    assert!(crossings < json.get("triangles").num(), "{crossings}");
+    // Untangled by default: no crossing walls on the demo, some with the reference placement.
+    assert_eq!(json.get("crossing_triangle_pairs").num(), 0.0);
+    let reference = parse(&run_ok(&[
+        "mesh",
+        "--demo",
+        "-o",
+        ply.to_str().unwrap(),
+        "--no-untangle",
+        "--json",
+    ]));
+    assert!(reference.get("crossing_triangle_pairs").num() > 0.0);
 }
 
 #[test]

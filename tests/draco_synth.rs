@@ -72,3 +72,37 @@ fn draco_mesh_is_the_same_with_one_or_two_threads() {
     assert_eq!(one.complex, two.complex);
     assert_eq!(one.mesh, two.mesh);
 }
+
+#[test]
+fn untangling_removes_most_crossing_walls_without_losing_quality() {
+    use dracostem::mesh::intersections::crossing_triangle_pairs;
+    use dracostem::quality::{ImageReference, QualityOptions, compute_with_reference};
+    let tissue = synth_tissue(&SynthParams::hard(1));
+    let run_with = |untangle: bool| {
+        let mut options = DracoOptions::default();
+        options.dual.untangle = untangle;
+        let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
+        assert_mesh_valid(&out.mesh);
+        let reference = ImageReference {
+            cells: &tissue.adjacency.cells,
+            corners: &tissue.adjacency.corners,
+        };
+        let quality = compute_with_reference(
+            &out.mesh,
+            &tissue.volume,
+            reference,
+            &QualityOptions::default(),
+        )
+        .unwrap();
+        (crossing_triangle_pairs(&out.mesh).len(), quality.mean)
+    };
+    let (tangled, tangled_mean) = run_with(false);
+    let (untangled, untangled_mean) = run_with(true);
+    eprintln!("crossings {tangled} -> {untangled}, mean {tangled_mean:.4} -> {untangled_mean:.4}");
+    assert!(
+        tangled > 100,
+        "{tangled} crossings with the reference placement"
+    );
+    assert!(untangled * 20 <= tangled, "{untangled} crossings left");
+    assert!(untangled_mean >= tangled_mean - 0.01);
+}

@@ -106,6 +106,10 @@ pub(crate) const OPTION_KEYS: &[(&str, &str)] = &[
         "surface_push",
         "push the exterior dual vertices onto the tissue surface: true or false (default true)",
     ),
+    (
+        "untangle",
+        "move the dual vertices of crossing walls towards safe positions: true or false (default true)",
+    ),
 ];
 
 /// A finite number in `range`, for option `key`.
@@ -221,6 +225,7 @@ impl OptionValues {
                 self.pipeline.dual.cell_corner_constraint = parse_bool(key, value)?
             }
             "surface_push" => self.pipeline.dual.surface_push = parse_bool(key, value)?,
+            "untangle" => self.pipeline.dual.untangle = parse_bool(key, value)?,
             _ => {
                 let known: Vec<&str> = OPTION_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(Failure::invalid(format!(
@@ -288,8 +293,8 @@ pub unsafe extern "C" fn dracostem_options_free(
 /// `components` (true/false), `method` (voronoi/draco/layers), `optimize_cycles` (unsigned
 /// integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
 /// `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
-/// `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint` and
-/// `surface_push` (true/false, default true). An unknown key or a malformed value gives
+/// `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint`,
+/// `surface_push` and `untangle` (true/false, default true). An unknown key or a malformed value gives
 /// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
 ///
 /// # Safety

@@ -44,6 +44,11 @@ pub const SPECS: &[OptSpec] = &[
         help: "seed of the randomized steps (default 0)",
     },
     OptSpec {
+        name: "no-untangle",
+        takes_value: false,
+        help: "keep the reference's dual vertex placement (walls of neighbouring cells may cross)",
+    },
+    OptSpec {
         name: "background",
         takes_value: true,
         help: "background label (default 1)",
@@ -124,12 +129,13 @@ pub fn run(raw: &[String]) -> CliResult {
     let (adjacency, analysis_seconds) =
         timed(|| analyze(&volume, &AnalysisOptions::default(), &progress));
     let adjacency = adjacency?;
-    let options = DracoOptions {
+    let mut options = DracoOptions {
         method: method(&args)?,
         triangulation: triangulation(&args)?,
         seed,
         ..DracoOptions::default()
     };
+    options.dual.untangle = !args.flag("no-untangle");
     let input = DracoInput::new(&volume, &adjacency);
     let output_mesh = reconstruct(input, &options, &progress);
     reporter.finish();
