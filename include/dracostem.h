@@ -918,6 +918,20 @@ dracostem_status dracostem_mesh_orient(struct dracostem_mesh *mesh);
 dracostem_status dracostem_mesh_check(const struct dracostem_mesh *mesh);
 
 /**
+ * Borrowed view of the pairs of triangles that cross each other (no common vertex, an
+ * edge of one properly through the other; exact test): `*pairs` receives 2·`*count`
+ * triangle indices (each pair ascending, pairs sorted). 0 pairs means the walls do not
+ * cross (the mesh is embedded, up to touching contacts), which FEM meshers such as TetGen
+ * require. Computed on first use; valid until the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `pairs` and `count` writable.
+ */
+dracostem_status dracostem_mesh_crossing_pairs(const struct dracostem_mesh *mesh,
+                                               const uint32_t **pairs,
+                                               size_t *count);
+
+/**
  * Borrowed views of the geometry of every cell, in the order of
  * `dracostem_mesh_cell_labels`: `*volumes` (µm³, enclosed volume of the cell's
  * outward-oriented surface; negative if it is inward-oriented, see

@@ -580,3 +580,55 @@ fn l_shaped_cells_on_a_subdivided_mesh() {
     assert!(close(cells.areas.iter().sum::<f64>(), 2.0 * inner + outer));
     unsafe { dracostem_mesh_free(h) };
 }
+
+/// Two icospheres of radius 2 whose centres are `gap` apart, as cells 2 and 3.
+fn sphere_pair(gap: f64) -> TissueMesh {
+    let a = icosphere(2.0, [0.0; 3], 2, 2, 0);
+    let b = icosphere(2.0, [gap, 0.0, 0.0], 2, 3, a.vertices.len() as u32);
+    let mut mesh = a;
+    mesh.vertices.extend(&b.vertices);
+    mesh.triangles.extend(&b.triangles);
+    mesh.triangle_cells.extend(&b.triangle_cells);
+    mesh
+}
+
+/// The crossing pairs of `mesh` through the C API.
+fn crossing_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
+    let h = handle(mesh);
+    let (mut pairs, mut n) = (ptr::null(), 0usize);
+    unsafe {
+        assert_eq!(
+            dracostem_mesh_crossing_pairs(h, &mut pairs, &mut n),
+            dracostem_status::Ok
+        );
+        let out: Vec<[u32; 2]> = std::slice::from_raw_parts(pairs, 2 * n)
+            .chunks(2)
+            .map(|p| [p[0], p[1]])
+            .collect();
+        dracostem_mesh_free(h);
+        out
+    }
+}
+
+#[test]
+fn interpenetrating_cells_have_crossing_pairs_and_separate_ones_none() {
+    assert!(crossing_pairs(&sphere_pair(5.0)).is_empty());
+    let pairs = crossing_pairs(&sphere_pair(3.0));
+    assert!(!pairs.is_empty());
+    let first_sphere = sphere_pair(5.0).triangles.len() as u32 / 2;
+    for [t, u] in pairs {
+        assert!(t < u);
+        assert!(
+            t < first_sphere && u >= first_sphere,
+            "one triangle of each cell"
+        );
+    }
+    let mut count = 7usize;
+    unsafe {
+        assert_eq!(
+            dracostem_mesh_crossing_pairs(ptr::null(), &mut ptr::null(), &mut count),
+            dracostem_status::NullArgument
+        );
+    }
+    assert_eq!(count, 7);
+}

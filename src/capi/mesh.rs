@@ -8,6 +8,7 @@ use super::options::dracostem_options;
 use super::status::dracostem_status;
 use crate::io::{self, Format, WriteOptions};
 use crate::mesh::curvature::outer_surface_curvature;
+use crate::mesh::intersections::crossing_triangle_pairs;
 use crate::mesh::properties::{cell_geometry, wall_geometry};
 use crate::mesh::{CellProperties, TissueMesh, Topology, invariants};
 use std::ffi::c_char;
@@ -34,6 +35,8 @@ pub(crate) struct MeshValue {
     walls: OnceLock<WallArrays>,
     /// Outer-surface curvature arrays behind `dracostem_mesh_surface_curvature`.
     curvature: OnceLock<CurvatureArrays>,
+    /// Crossing triangle pairs behind `dracostem_mesh_crossing_pairs`.
+    crossings: OnceLock<Vec<[u32; 2]>>,
     /// User per-cell values written with the mesh.
     pub properties: CellProperties,
 }
@@ -47,6 +50,7 @@ impl MeshValue {
             cells: OnceLock::new(),
             walls: OnceLock::new(),
             curvature: OnceLock::new(),
+            crossings: OnceLock::new(),
             properties: CellProperties::new(),
         }
     }
@@ -63,6 +67,7 @@ impl MeshValue {
         self.cells = OnceLock::new();
         self.walls = OnceLock::new();
         self.curvature = OnceLock::new();
+        self.crossings = OnceLock::new();
     }
 
     /// The per-cell geometry arrays (computed once).
@@ -464,6 +469,29 @@ pub unsafe extern "C" fn dracostem_mesh_check(mesh: *const dracostem_mesh) -> dr
 /// Writes the optional borrowed view `data` to `*ptr` (NULL `ptr`: not wanted).
 fn optional_view<T>(ptr: *mut *const T, data: &[T]) {
     ffi::write_optional(ptr, data.as_ptr());
+}
+
+/// Borrowed view of the pairs of triangles that cross each other (no common vertex, an
+/// edge of one properly through the other; exact test): `*pairs` receives 2·`*count`
+/// triangle indices (each pair ascending, pairs sorted). 0 pairs means the walls do not
+/// cross (the mesh is embedded, up to touching contacts), which FEM meshers such as TetGen
+/// require. Computed on first use; valid until the mesh is modified or freed.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `pairs` and `count` writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_crossing_pairs(
+    mesh: *const dracostem_mesh,
+    pairs: *mut *const u32,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_crossing_pairs", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let crossings = value
+            .crossings
+            .get_or_init(|| crossing_triangle_pairs(&value.mesh));
+        ffi::view(crossings.as_flattened(), crossings.len(), pairs, count)
+    })
 }
 
 /// Borrowed views of the geometry of every cell, in the order of

@@ -6,9 +6,9 @@
 //! embedded: cells that interpenetrate where dual vertices were moved. FEM meshers
 //! (TetGen, Gmsh) refuse intersecting facets, so this is the embedding check that goes with
 //! the invariants. What counts: two triangles with no vertex in common such that an edge of
-//! one properly crosses the other (the segment's ends strictly on both sides of the
-//! triangle's plane and the crossing point strictly inside the triangle). Touching,
-//! coplanar overlaps and overlaps between triangles that share a vertex are not counted.
+//! one crosses the other (the segment's ends strictly on both sides of the triangle's plane
+//! and the crossing point in the closed triangle). Touching (an end on the plane), coplanar
+//! overlaps and overlaps between triangles that share a vertex are not counted.
 //! The result is sorted, so it does not depend on the thread count.
 
 use crate::complex::orient3d;
@@ -17,17 +17,21 @@ use crate::mesh::TissueMesh;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-/// Whether segment pq properly crosses triangle abc (exact).
+/// Whether segment pq crosses triangle abc (exact): p and q strictly on either side of
+/// the triangle's plane, and the crossing point in the closed triangle (through an edge or
+/// a vertex counts, so that symmetric configurations are not missed).
 pub fn segment_crosses_triangle(p: Vec3, q: Vec3, [a, b, c]: [Vec3; 3]) -> bool {
     let sp = orient3d(a, b, c, p);
     let sq = orient3d(a, b, c, q);
     if sp == 0.0 || sq == 0.0 || (sp > 0.0) == (sq > 0.0) {
         return false;
     }
-    let s1 = orient3d(p, q, a, b);
-    let s2 = orient3d(p, q, b, c);
-    let s3 = orient3d(p, q, c, a);
-    (s1 > 0.0 && s2 > 0.0 && s3 > 0.0) || (s1 < 0.0 && s2 < 0.0 && s3 < 0.0)
+    let s = [
+        orient3d(p, q, a, b),
+        orient3d(p, q, b, c),
+        orient3d(p, q, c, a),
+    ];
+    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
 }
 
 /// Whether two triangles properly cross: an edge of one crosses the other.
@@ -168,13 +172,13 @@ mod tests {
             [0.8, 0.8, 1.0],
             t
         ));
-        // Ending on the plane, or through an edge: touching, not crossing.
+        // Ending on the plane: touching, not crossing; through an edge: crossing.
         assert!(!segment_crosses_triangle(
             [0.2, 0.2, 0.0],
             [0.2, 0.2, 1.0],
             t
         ));
-        assert!(!segment_crosses_triangle(
+        assert!(segment_crosses_triangle(
             [0.5, 0.0, -1.0],
             [0.5, 0.0, 1.0],
             t
@@ -198,6 +202,20 @@ mod tests {
         ];
         let m = mesh(vertices, vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]]);
         assert_eq!(crossing_triangle_pairs(&m), vec![[0, 1]]);
+    }
+
+    #[test]
+    fn overlapping_spheres_cross() {
+        use crate::mesh::test_meshes::icosphere;
+        let a = icosphere(2.0, [0.0; 3], 2, 2);
+        let b = icosphere(2.0, [3.0, 0.0, 0.0], 2, 3);
+        let mut m = a.clone();
+        let offset = a.vertices.len() as u32;
+        m.vertices.extend(&b.vertices);
+        m.triangles
+            .extend(b.triangles.iter().map(|t| t.map(|v| v + offset)));
+        m.triangle_cells.extend(&b.triangle_cells);
+        assert!(!crossing_triangle_pairs(&m).is_empty());
     }
 
     #[test]
