@@ -15,7 +15,6 @@ use crate::complex::orient3d;
 use crate::geometry::vec::{Vec3, distance};
 use crate::mesh::TissueMesh;
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// Whether segment pq crosses triangle abc (exact): p and q strictly on either side of
 /// the triangle's plane, and the crossing point in the closed triangle (through an edge or
@@ -114,22 +113,31 @@ pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
         return Vec::new();
     };
     let corners = |t: u32| mesh.triangles[t as usize].map(|v| mesh.vertices[v as usize]);
-    let mut buckets: HashMap<u64, Vec<u32>> = HashMap::new();
-    for t in 0..mesh.triangles.len() as u32 {
-        for key in grid.cells_of(corners(t)) {
-            buckets.entry(key).or_default().push(t);
-        }
-    }
-    let buckets: Vec<Vec<u32>> = buckets.into_values().filter(|b| b.len() > 1).collect();
+    let boxes: Vec<[Vec3; 2]> = (0..mesh.triangles.len() as u32)
+        .into_par_iter()
+        .map(|t| bounding_box(corners(t)))
+        .collect();
+    // (grid cell, triangle) for every cell a triangle's box overlaps, grouped by cell.
+    let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
+        .into_par_iter()
+        .flat_map_iter(|t| grid.cells_of(corners(t)).into_iter().map(move |k| (k, t)))
+        .collect();
+    keyed.par_sort_unstable();
+    let buckets: Vec<&[(u64, u32)]> = keyed
+        .chunk_by(|x, y| x.0 == y.0)
+        .filter(|b| b.len() > 1)
+        .collect();
     let mut pairs: Vec<[u32; 2]> = buckets
         .par_iter()
         .flat_map_iter(|bucket| {
             let mut found = Vec::new();
-            for (i, &t) in bucket.iter().enumerate() {
+            for (i, &(_, t)) in bucket.iter().enumerate() {
                 let tv = mesh.triangles[t as usize];
-                for &u in &bucket[i + 1..] {
+                for &(_, u) in &bucket[i + 1..] {
                     let uv = mesh.triangles[u as usize];
-                    if tv.iter().any(|v| uv.contains(v)) {
+                    if !boxes_overlap(boxes[t as usize], boxes[u as usize])
+                        || tv.iter().any(|v| uv.contains(v))
+                    {
                         continue;
                     }
                     if triangles_cross(corners(t), corners(u)) {
@@ -143,6 +151,18 @@ pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
     pairs.par_sort_unstable();
     pairs.dedup();
     pairs
+}
+
+/// The axis-aligned bounding box [min, max] of a triangle.
+fn bounding_box(t: [Vec3; 3]) -> [Vec3; 2] {
+    let lo = [0, 1, 2].map(|a| t[0][a].min(t[1][a]).min(t[2][a]));
+    let hi = [0, 1, 2].map(|a| t[0][a].max(t[1][a]).max(t[2][a]));
+    [lo, hi]
+}
+
+/// Whether two closed boxes intersect.
+fn boxes_overlap(a: [Vec3; 2], b: [Vec3; 2]) -> bool {
+    (0..3).all(|k| a[0][k] <= b[1][k] && b[0][k] <= a[1][k])
 }
 
 #[cfg(test)]
