@@ -45,6 +45,7 @@ use std::collections::HashMap;
 use super::AdjacencyComplex;
 use super::closed::{ClosedComplex, close_with_exterior, edge_rings};
 use super::mask::TissueMask;
+use super::triangulate::add_star;
 use crate::analysis::Corner;
 use crate::complex::{IncidenceComplex, cell_complex};
 use crate::geometry::vec::{
@@ -449,25 +450,41 @@ fn release_degenerate_corners(
     moved: &[bool],
     shape: &DualShape,
 ) -> usize {
-    let mut released = vec![false; positions.len()];
-    loop {
-        let mut suspects: Vec<usize> = (0..shape.faces.len())
+    let suspects = |positions: &[Vec3]| {
+        let mut faces: Vec<usize> = (0..shape.faces.len())
             .filter(|&f| shape.is_degenerate(positions, f))
             .collect();
-        suspects.extend(shape.faces_of_inverted_cells(positions));
+        faces.extend(shape.faces_of_inverted_cells(positions));
+        faces
+    };
+    move_face_vertices_until_stable(positions, free, |v| moved[v], shape, suspects)
+}
+
+/// Moves every vertex of the interfaces `suspects` reports that is `eligible` and not yet
+/// moved to its `target`, and asks again, until no such vertex is left. Returns the number
+/// of vertices moved.
+fn move_face_vertices_until_stable(
+    positions: &mut [Vec3],
+    targets: &[Vec3],
+    eligible: impl Fn(usize) -> bool,
+    shape: &DualShape,
+    suspects: impl Fn(&[Vec3]) -> Vec<usize>,
+) -> usize {
+    let mut done = vec![false; positions.len()];
+    loop {
         let mut changed = false;
-        for f in suspects {
+        for f in suspects(positions) {
             for &v in &shape.faces[f] {
                 let v = v as usize;
-                if moved[v] && !released[v] {
-                    released[v] = true;
-                    positions[v] = free[v];
+                if eligible(v) && !done[v] {
+                    done[v] = true;
+                    positions[v] = targets[v];
                     changed = true;
                 }
             }
         }
         if !changed {
-            return released.iter().filter(|&&r| r).count();
+            return done.iter().filter(|&&d| d).count();
         }
     }
 }
@@ -565,22 +582,16 @@ const UNTANGLE_HALVINGS: u8 = 3;
 /// The star triangles of every interface (centres appended after the dual vertices), as a
 /// mesh for the crossing test (cells unused).
 fn star_soup(positions: &[Vec3], shape: &DualShape) -> crate::mesh::TissueMesh {
-    let mut vertices = positions.to_vec();
-    let mut triangles = Vec::new();
-    for (f, cycle) in shape.faces.iter().enumerate() {
-        let c = vertices.len() as u32;
-        vertices.push(shape.centre(positions, f));
-        for k in 0..cycle.len() {
-            triangles.push([c, cycle[k], cycle[(k + 1) % cycle.len()]]);
-        }
-    }
-    let n = triangles.len();
-    crate::mesh::TissueMesh {
-        vertices,
-        triangles,
-        triangle_cells: vec![[0, 1]; n],
+    let mut soup = crate::mesh::TissueMesh {
+        vertices: positions.to_vec(),
+        triangles: Vec::new(),
+        triangle_cells: Vec::new(),
         exterior: 1,
+    };
+    for (f, cycle) in shape.faces.iter().enumerate() {
+        add_star(&mut soup, cycle, [0, 1], shape.centre(positions, f));
     }
+    soup
 }
 
 /// The fallback position of each dual vertex: the centroid of its tetrahedron, or of its
@@ -604,23 +615,13 @@ fn safe_positions(closed: &ClosedComplex, positions: &[Vec3]) -> Vec<Vec3> {
 /// to move. Returns the number of vertices moved; a cell still inverted after that is left
 /// for the mesh invariant check to report.
 fn repair_inverted_cells(positions: &mut [Vec3], safe: &[Vec3], shape: &DualShape) -> usize {
-    let mut repaired = vec![false; positions.len()];
-    loop {
-        let mut changed = false;
-        for f in shape.faces_of_inverted_cells(positions) {
-            for &v in &shape.faces[f] {
-                let v = v as usize;
-                if !repaired[v] {
-                    repaired[v] = true;
-                    positions[v] = safe[v];
-                    changed = true;
-                }
-            }
-        }
-        if !changed {
-            return repaired.iter().filter(|&&r| r).count();
-        }
-    }
+    move_face_vertices_until_stable(
+        positions,
+        safe,
+        |_| true,
+        shape,
+        |positions| shape.faces_of_inverted_cells(positions),
+    )
 }
 
 /// Fails when two positions coincide exactly or one is not finite.

@@ -110,7 +110,9 @@ fn faces_of_inverted_cells(
         .collect()
 }
 
-fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2], centre: Vec3) {
+/// Appends the star triangulation of polygon `cycle` about a new vertex at `centre`, every
+/// triangle between `cells`.
+pub(crate) fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2], centre: Vec3) {
     let c = mesh.vertices.len() as u32;
     mesh.vertices.push(centre);
     for k in 0..cycle.len() {
