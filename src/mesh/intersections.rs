@@ -78,22 +78,14 @@ impl Grid {
         })
     }
 
-    fn index(&self, p: Vec3, a: usize) -> usize {
-        (((p[a] - self.origin[a]) / self.cell) as usize).min(self.dims[a] - 1)
+    /// The cell index along axis `a` of coordinate `x`.
+    fn index(&self, x: f64, a: usize) -> usize {
+        (((x - self.origin[a]) / self.cell) as usize).min(self.dims[a] - 1)
     }
 
-    /// Keys of the grid cells overlapped by the bounding box of `t`.
-    fn cells_of(&self, t: [Vec3; 3]) -> Vec<u64> {
-        let range = |a: usize| {
-            let lo = t.iter().map(|p| p[a]).fold(f64::INFINITY, f64::min);
-            let hi = t.iter().map(|p| p[a]).fold(f64::NEG_INFINITY, f64::max);
-            let p = |x: f64| {
-                let mut q = [0.0; 3];
-                q[a] = x;
-                q
-            };
-            self.index(p(lo), a)..=self.index(p(hi), a)
-        };
+    /// Keys of the grid cells overlapped by the box `[lo, hi]`.
+    fn cells_of(&self, [lo, hi]: [Vec3; 2]) -> Vec<u64> {
+        let range = |a: usize| self.index(lo[a], a)..=self.index(hi[a], a);
         let mut keys = Vec::new();
         for k in range(2) {
             for j in range(1) {
@@ -120,7 +112,11 @@ pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
     // (grid cell, triangle) for every cell a triangle's box overlaps, grouped by cell.
     let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
         .into_par_iter()
-        .flat_map_iter(|t| grid.cells_of(corners(t)).into_iter().map(move |k| (k, t)))
+        .flat_map_iter(|t| {
+            grid.cells_of(boxes[t as usize])
+                .into_iter()
+                .map(move |k| (k, t))
+        })
         .collect();
     keyed.par_sort_unstable();
     let buckets: Vec<&[(u64, u32)]> = keyed
