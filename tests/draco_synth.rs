@@ -6,16 +6,13 @@
 mod draco_common;
 
 use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardness};
-use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::complex::check_tetrahedra;
 use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, reconstruct};
 use dracostem::image::synth::{SynthParams, dome_tissue};
 use dracostem::progress::Progress;
 
 fn synth_tissue(params: &SynthParams) -> Tissue {
-    let volume = dome_tissue(params).unwrap().volume;
-    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
-    Tissue { volume, adjacency }
+    Tissue::analysed(dome_tissue(params).unwrap().volume)
 }
 
 fn run(tissue: &Tissue, method: Method) -> DracoOutput {

@@ -10,17 +10,11 @@ use data_common::data_dir;
 mod draco_common;
 
 use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardness};
-use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::draco::pipeline::{DracoOptions, Method, reconstruct};
-use dracostem::image::{LoadOptions, load};
 use dracostem::progress::Progress;
 
 fn tissue(relative: &str) -> Tissue {
-    let path = data_dir().join(relative);
-    let volume =
-        load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
-    Tissue { volume, adjacency }
+    Tissue::load(&data_dir().join(relative))
 }
 
 fn check(relative: &str, stated_hardness: f64) {

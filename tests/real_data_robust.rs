@@ -15,7 +15,6 @@ use data_common::data_dir;
 mod draco_common;
 
 use draco_common::{Tissue, assert_mesh_valid};
-use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, reconstruct};
 use dracostem::draco::triangulate::InterfaceTriangulation;
 use dracostem::image::{LoadOptions, load};
@@ -26,11 +25,7 @@ const PATCH: &str = "derived/sample_patch_label.inr.gz";
 const OVULE: &str = "derived/sample_ovule_label.inr.gz";
 
 fn tissue(relative: &str) -> Tissue {
-    let path = data_dir().join(relative);
-    let volume =
-        load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
-    Tissue { volume, adjacency }
+    Tissue::load(&data_dir().join(relative))
 }
 
 /// Meshes `tissue` with `method` and `triangulation`; the mesh passes the invariants.

@@ -31,6 +31,19 @@ pub struct Tissue {
 }
 
 impl Tissue {
+    /// The tissue of `volume`, analysed with the default options.
+    pub fn analysed(volume: LabelVolume) -> Tissue {
+        let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+        Tissue { volume, adjacency }
+    }
+
+    /// The tissue of the label image at `path` (default load options), analysed.
+    pub fn load(path: &std::path::Path) -> Tissue {
+        let volume = dracostem::image::load(path, &dracostem::image::LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Tissue::analysed(volume)
+    }
+
     pub fn input(&self) -> DracoInput<'_> {
         DracoInput::new(&self.volume, &self.adjacency)
     }
@@ -77,8 +90,7 @@ pub fn synthetic_tissue(p: &TissueParams) -> Tissue {
         }
     }
     let volume = LabelVolume::new([n; 3], [p.voxel; 3], 1, LabelData::U16(data)).unwrap();
-    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
-    Tissue { volume, adjacency }
+    Tissue::analysed(volume)
 }
 
 /// Label pairs of a set of 4-tuples.
