@@ -3,7 +3,7 @@
 
 mod cli_common;
 
-use cli_common::{parse, run, run_ok, temp_dir};
+use cli_common::{SCORE_KEYS, parse, run, run_ok, temp_dir};
 
 #[test]
 fn mesh_demo_json_file_and_quality() {
@@ -53,22 +53,7 @@ fn mesh_demo_json_file_and_quality() {
         tif.to_str().unwrap(),
         "--json",
     ]));
-    for key in [
-        "cell_convexity",
-        "epidermis_cell_angle",
-        "cell_cliques",
-        "image_accuracy",
-        "vertex_distance",
-        "cell_2_adjacency",
-        "triangle_area_deviation",
-        "triangle_eccentricity",
-        "vertex_valence",
-        "mesh_complexity",
-        "cell_volume_error",
-        "cell_4_adjacency",
-        "mean",
-        "min",
-    ] {
+    for key in SCORE_KEYS {
         let v = q.get(key).num();
         assert!((0.0..=1.0).contains(&v), "{key} = {v}");
     }

@@ -4,29 +4,11 @@
 
 mod cli_common;
 
-use cli_common::{Json, parse, run, run_ok, temp_dir};
+use cli_common::{Json, SCORE_KEYS, parse, run, run_ok, temp_dir};
 use std::path::{Path, PathBuf};
 
-/// The keys every quality object has, besides "mesh".
-const KEYS: [&str; 17] = [
-    "cell_convexity",
-    "epidermis_cell_angle",
-    "cell_cliques",
-    "image_accuracy",
-    "vertex_distance",
-    "cell_2_adjacency",
-    "triangle_area_deviation",
-    "triangle_eccentricity",
-    "vertex_valence",
-    "mesh_complexity",
-    "cell_volume_error",
-    "cell_4_adjacency",
-    "mean",
-    "min",
-    "triangles",
-    "cells",
-    "seconds",
-];
+/// The keys every quality object has besides the scores and "mesh".
+const COUNT_KEYS: [&str; 3] = ["triangles", "cells", "seconds"];
 
 /// Writes the demo image and its Voronoi-Star and DRACO-Star meshes into `dir`; returns
 /// (image, voronoi mesh, draco mesh, their `mesh --json` summaries).
@@ -57,10 +39,10 @@ fn demo_files(dir: &Path) -> (PathBuf, PathBuf, PathBuf, Json, Json) {
 }
 
 fn check_scores(q: &Json, summary: &Json) {
-    for key in KEYS {
+    for key in SCORE_KEYS.iter().chain(&COUNT_KEYS) {
         assert!(q.has(key), "missing {key}");
     }
-    for key in &KEYS[..14] {
+    for key in SCORE_KEYS {
         let v = q.get(key).num();
         assert!((0.0..=1.0).contains(&v), "{key} = {v}");
     }

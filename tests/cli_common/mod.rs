@@ -26,6 +26,25 @@ pub fn run_ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).unwrap()
 }
 
+/// The keys of the scores (each in [0, 1]) of a `dracostem quality --json` object: the ten
+/// estimators, the two extra ones, and the mean and min over the ten.
+pub const SCORE_KEYS: [&str; 14] = [
+    "cell_convexity",
+    "epidermis_cell_angle",
+    "cell_cliques",
+    "image_accuracy",
+    "vertex_distance",
+    "cell_2_adjacency",
+    "triangle_area_deviation",
+    "triangle_eccentricity",
+    "vertex_valence",
+    "mesh_complexity",
+    "cell_volume_error",
+    "cell_4_adjacency",
+    "mean",
+    "min",
+];
+
 /// A fresh temporary directory for one test.
 pub fn temp_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("dracostem-cli-{}-{test}", std::process::id()));
