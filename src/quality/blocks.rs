@@ -62,14 +62,24 @@ impl Blocks {
     }
 }
 
-/// The exact mesh of the blocks: every block face between two different labels is a quad
-/// split into 4 triangles around its centre, oriented by the mesh convention.
-pub fn block_mesh(b: &Blocks) -> TissueMesh {
-    let mut mesh = TissueMesh {
-        exterior: b.exterior,
-        ..TissueMesh::default()
-    };
-    let mut lattice: HashMap<[usize; 3], u32> = HashMap::new();
+/// A block face between two different labels: normal to axis `a` (with `u`, `v` the other
+/// two axes), at block boundary `f` along `a`, block (`p`, `q`) along (`u`, `v`).
+struct BlockFace {
+    a: usize,
+    u: usize,
+    v: usize,
+    f: usize,
+    p: usize,
+    q: usize,
+    /// The two labels, the first never the exterior.
+    cells: [u32; 2],
+    /// Whether the face normal from `cells[0]` into `cells[1]` points along +a.
+    positive: bool,
+}
+
+/// Every block face between two different labels, axis by axis.
+fn block_faces(b: &Blocks) -> Vec<BlockFace> {
+    let mut faces = Vec::new();
     for a in 0..3 {
         let (u, v) = ((a + 1) % 3, (a + 2) % 3);
         for f in 0..=b.dims[a] {
@@ -90,44 +100,64 @@ pub fn block_mesh(b: &Blocks) -> TissueMesh {
                     } else {
                         ([lb, la], false)
                     };
-                    let mut corners: Vec<[usize; 3]> =
-                        [(p, q), (p + 1, q), (p + 1, q + 1), (p, q + 1)]
-                            .iter()
-                            .map(|&(pp, qq)| {
-                                let mut c = [0usize; 3];
-                                c[a] = f;
-                                c[u] = pp;
-                                c[v] = qq;
-                                c
-                            })
-                            .collect();
-                    if !positive {
-                        corners.reverse();
-                    }
-                    let ids: Vec<u32> = corners
-                        .iter()
-                        .map(|c| {
-                            *lattice.entry(*c).or_insert_with(|| {
-                                mesh.vertices.push([
-                                    b.edges[0][c[0]],
-                                    b.edges[1][c[1]],
-                                    b.edges[2][c[2]],
-                                ]);
-                                mesh.vertices.len() as u32 - 1
-                            })
-                        })
-                        .collect();
-                    let centre = crate::geometry::vec::centroid(
-                        ids.iter().map(|&i| mesh.vertices[i as usize]),
-                    );
-                    mesh.vertices.push(centre);
-                    let m = mesh.vertices.len() as u32 - 1;
-                    for i in 0..4 {
-                        mesh.triangles.push([m, ids[i], ids[(i + 1) % 4]]);
-                        mesh.triangle_cells.push(cells);
-                    }
+                    faces.push(BlockFace {
+                        a,
+                        u,
+                        v,
+                        f,
+                        p,
+                        q,
+                        cells,
+                        positive,
+                    });
                 }
             }
+        }
+    }
+    faces
+}
+
+/// The exact mesh of the blocks: every block face between two different labels is a quad
+/// split into 4 triangles around its centre, oriented by the mesh convention.
+pub fn block_mesh(b: &Blocks) -> TissueMesh {
+    let mut mesh = TissueMesh {
+        exterior: b.exterior,
+        ..TissueMesh::default()
+    };
+    let mut lattice: HashMap<[usize; 3], u32> = HashMap::new();
+    for face in block_faces(b) {
+        let BlockFace {
+            a, u, v, f, p, q, ..
+        } = face;
+        let mut corners: Vec<[usize; 3]> = [(p, q), (p + 1, q), (p + 1, q + 1), (p, q + 1)]
+            .iter()
+            .map(|&(pp, qq)| {
+                let mut c = [0usize; 3];
+                c[a] = f;
+                c[u] = pp;
+                c[v] = qq;
+                c
+            })
+            .collect();
+        if !face.positive {
+            corners.reverse();
+        }
+        let ids: Vec<u32> = corners
+            .iter()
+            .map(|c| {
+                *lattice.entry(*c).or_insert_with(|| {
+                    mesh.vertices
+                        .push([b.edges[0][c[0]], b.edges[1][c[1]], b.edges[2][c[2]]]);
+                    mesh.vertices.len() as u32 - 1
+                })
+            })
+            .collect();
+        let centre = crate::geometry::vec::centroid(ids.iter().map(|&i| mesh.vertices[i as usize]));
+        mesh.vertices.push(centre);
+        let m = mesh.vertices.len() as u32 - 1;
+        for i in 0..4 {
+            mesh.triangles.push([m, ids[i], ids[(i + 1) % 4]]);
+            mesh.triangle_cells.push(face.cells);
         }
     }
     mesh
@@ -149,55 +179,36 @@ pub fn block_mesh_subdivided(b: &Blocks, n: usize) -> TissueMesh {
             mesh.vertices.len() as u32 - 1
         })
     };
-    for a in 0..3 {
-        let (u, v) = ((a + 1) % 3, (a + 2) % 3);
-        for f in 0..=b.dims[a] {
-            for p in 0..b.dims[u] {
-                for q in 0..b.dims[v] {
-                    let mut lo = [0isize; 3];
-                    lo[a] = f as isize - 1;
-                    lo[u] = p as isize;
-                    lo[v] = q as isize;
-                    let mut hi = lo;
-                    hi[a] += 1;
-                    let (la, lb) = (b.label(lo), b.label(hi));
-                    if la == lb {
-                        continue;
+    for face in block_faces(b) {
+        let BlockFace {
+            a, u, v, f, p, q, ..
+        } = face;
+        for s in 0..n {
+            for t in 0..n {
+                let corner = |ds: usize, dt: usize| {
+                    let mut c = [0usize; 3];
+                    c[a] = f * n;
+                    c[u] = p * n + s + ds;
+                    c[v] = q * n + t + dt;
+                    c
+                };
+                let quad = [
+                    vertex(&mut mesh, corner(0, 0)),
+                    vertex(&mut mesh, corner(1, 0)),
+                    vertex(&mut mesh, corner(1, 1)),
+                    vertex(&mut mesh, corner(0, 1)),
+                ];
+                let tris = if (s + t) % 2 == 0 {
+                    [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
+                } else {
+                    [[quad[0], quad[1], quad[3]], [quad[1], quad[2], quad[3]]]
+                };
+                for mut tri in tris {
+                    if !face.positive {
+                        tri.swap(1, 2);
                     }
-                    let (cells, positive) = if la != b.exterior {
-                        ([la, lb], true)
-                    } else {
-                        ([lb, la], false)
-                    };
-                    for s in 0..n {
-                        for t in 0..n {
-                            let corner = |ds: usize, dt: usize| {
-                                let mut c = [0usize; 3];
-                                c[a] = f * n;
-                                c[u] = p * n + s + ds;
-                                c[v] = q * n + t + dt;
-                                c
-                            };
-                            let quad = [
-                                vertex(&mut mesh, corner(0, 0)),
-                                vertex(&mut mesh, corner(1, 0)),
-                                vertex(&mut mesh, corner(1, 1)),
-                                vertex(&mut mesh, corner(0, 1)),
-                            ];
-                            let tris = if (s + t) % 2 == 0 {
-                                [[quad[0], quad[1], quad[2]], [quad[0], quad[2], quad[3]]]
-                            } else {
-                                [[quad[0], quad[1], quad[3]], [quad[1], quad[2], quad[3]]]
-                            };
-                            for mut tri in tris {
-                                if !positive {
-                                    tri.swap(1, 2);
-                                }
-                                mesh.triangles.push(tri);
-                                mesh.triangle_cells.push(cells);
-                            }
-                        }
-                    }
+                    mesh.triangles.push(tri);
+                    mesh.triangle_cells.push(face.cells);
                 }
             }
         }
