@@ -1,17 +1,31 @@
-//! Self-intersections of a tissue mesh: pairs of triangles without a common vertex that
-//! cross each other, found with a uniform grid of triangle bounding boxes and decided with
-//! exact orientation predicates.
+//! Self-intersections of a tissue mesh: pairs of triangles whose interiors intersect, found
+//! with a uniform grid of triangle bounding boxes and decided with exact orientation
+//! predicates.
 //!
 //! A mesh can pass every topological invariant (`mesh::invariants`) and still not be
 //! embedded: cells that interpenetrate where dual vertices were moved. FEM meshers
 //! (TetGen, Gmsh) refuse intersecting facets, so this is the embedding check that goes with
-//! the invariants. What counts: two triangles with no vertex in common such that an edge of
-//! one crosses the other (the segment's ends strictly on both sides of the triangle's plane
-//! and the crossing point in the closed triangle). Touching (an end on the plane), coplanar
-//! overlaps and overlaps between triangles that share a vertex are not counted.
-//! The result is sorted, so it does not depend on the thread count.
+//! the invariants. What counts as an intersection of two triangles ([`triangles_intersect`]),
+//! by the number of vertices they share:
+//! - none: an edge of one crosses the other (the segment's ends strictly on both sides of
+//!   the triangle's plane and the crossing point in the closed triangle), or the two are
+//!   coplanar and their interiors overlap;
+//! - one: the edge of one opposite the shared vertex crosses the other, or the two are
+//!   coplanar and their interiors overlap (a fold around the shared vertex);
+//! - two (a common edge): the two are coplanar and on the same side of the common edge (a
+//!   fold onto each other);
+//! - three: the same triangle twice.
+//!
+//! Touching without crossing (a vertex or an edge lying in the other triangle's plane with
+//! the rest on one side) is not counted. All decisions are exact (Shewchuk's predicates on
+//! the stored coordinates). The results are sorted, so they do not depend on the thread
+//! count.
+//!
+//! [`crossing_triangle_pairs`] checks a whole mesh; [`crossings_involving`] checks a few
+//! triangles against all the others (the local check behind every move of STEM).
 
 use crate::complex::orient3d;
+use crate::geometry::predicates::orient2d;
 use crate::geometry::vec::{Vec3, distance};
 use crate::mesh::TissueMesh;
 use rayon::prelude::*;
@@ -33,7 +47,8 @@ pub fn segment_crosses_triangle(p: Vec3, q: Vec3, [a, b, c]: [Vec3; 3]) -> bool 
     s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
 }
 
-/// Whether two triangles properly cross: an edge of one crosses the other.
+/// Whether two triangles without a common vertex properly cross: an edge of one crosses
+/// the other (coplanar overlaps are not seen here: see [`triangles_intersect`]).
 pub fn triangles_cross(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
     let edges = |x: [Vec3; 3]| [(x[0], x[1]), (x[1], x[2]), (x[2], x[0])];
     edges(t)
@@ -44,7 +59,80 @@ pub fn triangles_cross(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
             .any(|(p, q)| segment_crosses_triangle(p, q, t))
 }
 
-/// A uniform grid over the mesh's bounding box with cells about the mean edge length.
+/// Whether the interiors of two triangles intersect, given their vertex indices (shared
+/// indices are shared vertices) and positions; see the module documentation for what
+/// counts.
+pub fn triangles_intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
+    let shared = tv.iter().filter(|v| uv.contains(v)).count();
+    match shared {
+        0 => triangles_cross(t, u) || coplanar_overlap(t, u),
+        1 => {
+            let opposite = |v: [u32; 3], x: [Vec3; 3], other: [u32; 3]| {
+                let k = (0..3).find(|&k| other.contains(&v[k])).unwrap_or(0);
+                (x[(k + 1) % 3], x[(k + 2) % 3])
+            };
+            let (p, q) = opposite(tv, t, uv);
+            let (r, s) = opposite(uv, u, tv);
+            segment_crosses_triangle(p, q, u)
+                || segment_crosses_triangle(r, s, t)
+                || coplanar_overlap(t, u)
+        }
+        2 => {
+            // Common edge: intersecting only when folded flat onto each other.
+            let apex_u = (0..3).find(|&k| !tv.contains(&uv[k])).unwrap_or(0);
+            orient3d(t[0], t[1], t[2], u[apex_u]) == 0.0 && coplanar_overlap(t, u)
+        }
+        _ => true,
+    }
+}
+
+/// Whether `u` lies in the plane of `t` (exactly) and their interiors overlap: an edge of
+/// one properly crosses an edge of the other, or a vertex or the centroid of one lies
+/// strictly inside the other. Decided in the coordinate plane most parallel to `t`, where
+/// the orientations of coplanar points are those of the 3D plane.
+fn coplanar_overlap(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
+    if u.iter().any(|&p| orient3d(t[0], t[1], t[2], p) != 0.0) {
+        return false;
+    }
+    let n = crate::geometry::vec::triangle_cross(t[0], t[1], t[2]);
+    let drop = (0..3)
+        .max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
+        .unwrap_or(2);
+    if n[drop] == 0.0 {
+        return false; // degenerate triangle: no interior
+    }
+    let flat = |p: Vec3| match drop {
+        0 => [p[1], p[2], 0.0],
+        1 => [p[2], p[0], 0.0],
+        _ => [p[0], p[1], 0.0],
+    };
+    let (t2, u2) = (t.map(flat), u.map(flat));
+    let proper = |a: Vec3, b: Vec3, c: Vec3, d: Vec3| {
+        let (s1, s2) = (orient2d(a, b, c), orient2d(a, b, d));
+        let (s3, s4) = (orient2d(c, d, a), orient2d(c, d, b));
+        s1 * s2 < 0.0 && s3 * s4 < 0.0
+    };
+    for i in 0..3 {
+        for j in 0..3 {
+            if proper(t2[i], t2[(i + 1) % 3], u2[j], u2[(j + 1) % 3]) {
+                return true;
+            }
+        }
+    }
+    let centroid = |x: [Vec3; 3]| [0, 1, 2].map(|a| (x[0][a] + x[1][a] + x[2][a]) / 3.0);
+    let inside = |x: [Vec3; 3], p: Vec3| {
+        let s = [
+            orient2d(x[0], x[1], p),
+            orient2d(x[1], x[2], p),
+            orient2d(x[2], x[0], p),
+        ];
+        s.iter().all(|&v| v > 0.0) || s.iter().all(|&v| v < 0.0)
+    };
+    u2.iter().chain([centroid(u2)].iter()).any(|&p| inside(t2, p))
+        || t2.iter().chain([centroid(t2)].iter()).any(|&p| inside(u2, p))
+}
+
+/// A uniform grid over a bounding box with cells about the mean edge length.
 struct Grid {
     origin: Vec3,
     cell: f64,
@@ -78,65 +166,119 @@ impl Grid {
         })
     }
 
-    /// The cell index along axis `a` of coordinate `x`.
+    /// The cell index along axis `a` of coordinate `x` (clamped to the grid).
     fn index(&self, x: f64, a: usize) -> usize {
-        (((x - self.origin[a]) / self.cell) as usize).min(self.dims[a] - 1)
+        (((x - self.origin[a]) / self.cell).max(0.0) as usize).min(self.dims[a] - 1)
     }
 
     /// Keys of the grid cells overlapped by the box `[lo, hi]`.
-    fn cells_of(&self, [lo, hi]: [Vec3; 2]) -> Vec<u64> {
+    fn cells_of(&self, [lo, hi]: [Vec3; 2]) -> impl Iterator<Item = u64> + '_ {
         let range = |a: usize| self.index(lo[a], a)..=self.index(hi[a], a);
-        let mut keys = Vec::new();
-        for k in range(2) {
-            for j in range(1) {
-                for i in range(0) {
-                    keys.push((i + self.dims[0] * (j + self.dims[1] * k)) as u64);
-                }
-            }
-        }
-        keys
+        let (ri, rj, rk) = (range(0), range(1), range(2));
+        rk.flat_map(move |k| {
+            let ri = ri.clone();
+            rj.clone().flat_map(move |j| {
+                ri.clone()
+                    .map(move |i| (i + self.dims[0] * (j + self.dims[1] * k)) as u64)
+            })
+        })
     }
 }
 
-/// The pairs (t, u), t < u, of triangles of `mesh` without a common vertex that properly
-/// cross each other, sorted.
+/// The triangles of a mesh bucketed by grid cell: `(cell key, triangle)` sorted by key.
+struct Buckets<'m> {
+    mesh: &'m TissueMesh,
+    grid: Grid,
+    boxes: Vec<[Vec3; 2]>,
+    keyed: Vec<(u64, u32)>,
+}
+
+impl<'m> Buckets<'m> {
+    fn new(mesh: &'m TissueMesh) -> Option<Buckets<'m>> {
+        let grid = Grid::of(mesh)?;
+        let boxes: Vec<[Vec3; 2]> = (0..mesh.triangles.len())
+            .into_par_iter()
+            .map(|t| bounding_box(mesh.triangle_points(t)))
+            .collect();
+        let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
+            .into_par_iter()
+            .flat_map_iter(|t| grid.cells_of(boxes[t as usize]).map(move |k| (k, t)))
+            .collect();
+        keyed.par_sort_unstable();
+        Some(Buckets {
+            mesh,
+            grid,
+            boxes,
+            keyed,
+        })
+    }
+
+    /// Whether triangles `t` and `u` (boxes overlapping) intersect.
+    fn pair_intersects(&self, t: u32, u: u32) -> bool {
+        let m = self.mesh;
+        boxes_overlap(self.boxes[t as usize], self.boxes[u as usize])
+            && triangles_intersect(
+                m.triangles[t as usize],
+                m.triangle_points(t as usize),
+                m.triangles[u as usize],
+                m.triangle_points(u as usize),
+            )
+    }
+
+    /// The triangles in grid cell `key`.
+    fn bucket(&self, key: u64) -> &[(u64, u32)] {
+        let start = self.keyed.partition_point(|x| x.0 < key);
+        let end = start + self.keyed[start..].partition_point(|x| x.0 == key);
+        &self.keyed[start..end]
+    }
+}
+
+/// The pairs (t, u), t < u, of triangles of `mesh` whose interiors intersect (see the
+/// module documentation), sorted.
 pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
-    let Some(grid) = Grid::of(mesh) else {
+    let Some(buckets) = Buckets::new(mesh) else {
         return Vec::new();
     };
-    let corners = |t: u32| mesh.triangles[t as usize].map(|v| mesh.vertices[v as usize]);
-    let boxes: Vec<[Vec3; 2]> = (0..mesh.triangles.len() as u32)
-        .into_par_iter()
-        .map(|t| bounding_box(corners(t)))
-        .collect();
-    // (grid cell, triangle) for every cell a triangle's box overlaps, grouped by cell.
-    let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
-        .into_par_iter()
-        .flat_map_iter(|t| {
-            grid.cells_of(boxes[t as usize])
-                .into_iter()
-                .map(move |k| (k, t))
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    let buckets: Vec<&[(u64, u32)]> = keyed
+    let groups: Vec<&[(u64, u32)]> = buckets
+        .keyed
         .chunk_by(|x, y| x.0 == y.0)
         .filter(|b| b.len() > 1)
         .collect();
-    let mut pairs: Vec<[u32; 2]> = buckets
+    let mut pairs: Vec<[u32; 2]> = groups
         .par_iter()
         .flat_map_iter(|bucket| {
             let mut found = Vec::new();
             for (i, &(_, t)) in bucket.iter().enumerate() {
-                let tv = mesh.triangles[t as usize];
                 for &(_, u) in &bucket[i + 1..] {
-                    let uv = mesh.triangles[u as usize];
-                    if !boxes_overlap(boxes[t as usize], boxes[u as usize])
-                        || tv.iter().any(|v| uv.contains(v))
-                    {
-                        continue;
+                    if buckets.pair_intersects(t, u) {
+                        found.push([t.min(u), t.max(u)]);
                     }
-                    if triangles_cross(corners(t), corners(u)) {
+                }
+            }
+            found
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The pairs (t, u), t < u, of intersecting triangles of `mesh` where t or u is one of
+/// `triangles`, sorted: the local check of a change that touched only these triangles.
+pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]> {
+    if triangles.is_empty() {
+        return Vec::new();
+    }
+    let Some(buckets) = Buckets::new(mesh) else {
+        return Vec::new();
+    };
+    let mut pairs: Vec<[u32; 2]> = triangles
+        .par_iter()
+        .flat_map_iter(|&t| {
+            let mut found = Vec::new();
+            for key in buckets.grid.cells_of(buckets.boxes[t as usize]) {
+                for &(_, u) in buckets.bucket(key) {
+                    if u != t && buckets.pair_intersects(t, u) {
                         found.push([t.min(u), t.max(u)]);
                     }
                 }
@@ -160,7 +302,6 @@ fn bounding_box(t: [Vec3; 3]) -> [Vec3; 2] {
 fn boxes_overlap(a: [Vec3; 2], b: [Vec3; 2]) -> bool {
     (0..3).all(|k| a[0][k] <= b[1][k] && b[0][k] <= a[1][k])
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,5 +384,91 @@ mod tests {
         // Pull one vertex through the opposite side of the sphere.
         sphere.vertices[0] = sphere.vertices[0].map(|x| -2.0 * x);
         assert!(!crossing_triangle_pairs(&sphere).is_empty());
+    }
+
+    #[test]
+    fn coplanar_overlaps_are_intersections_and_coplanar_neighbours_are_not() {
+        let o = [0.0, 0.0, 0.0];
+        let t = [o, [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]];
+        // Overlapping in the same plane, no common vertex.
+        let u = [[0.5, 0.5, 0.0], [3.0, 0.5, 0.0], [0.5, 3.0, 0.0]];
+        assert!(triangles_intersect([0, 1, 2], t, [3, 4, 5], u));
+        // One inside the other.
+        let inner = [[0.2, 0.2, 0.0], [0.6, 0.2, 0.0], [0.2, 0.6, 0.0]];
+        assert!(triangles_intersect([0, 1, 2], t, [3, 4, 5], inner));
+        // Side by side in the plane, touching along an edge line: no overlap.
+        let beside = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [2.0, 2.0, 0.0]];
+        assert!(!triangles_intersect([0, 1, 2], t, [3, 4, 5], beside));
+        // The same, sharing the edge: a flat wall, no intersection.
+        assert!(!triangles_intersect([0, 1, 2], t, [1, 2, 6], beside));
+        // Sharing the edge and folded onto the first: an intersection.
+        let folded = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.5, 0.0]];
+        assert!(triangles_intersect([0, 1, 2], t, [1, 2, 6], folded));
+        // Sharing the edge, bent out of the plane: no intersection.
+        let bent = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.5, 0.5, 0.1]];
+        assert!(!triangles_intersect([0, 1, 2], t, [1, 2, 6], bent));
+    }
+
+    #[test]
+    fn triangles_sharing_a_vertex_can_cross() {
+        let o = [0.0, 0.0, 0.0];
+        let t = [o, [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]];
+        // Shares o; its far edge pierces t.
+        let piercing = [o, [1.0, 0.5, -1.0], [0.5, 1.0, 1.0]];
+        assert!(triangles_intersect([0, 1, 2], t, [0, 3, 4], piercing));
+        // The same triangle without the shared index: the old test missed nothing here,
+        // but a fan around o turned over onto t in its plane was missed.
+        let flat_fold = [o, [1.0, 0.2, 0.0], [0.2, 1.0, 0.0]];
+        assert!(triangles_intersect([0, 1, 2], t, [0, 3, 4], flat_fold));
+        // Shares o and stands outside t: touching at o only.
+        let outside = [o, [-1.0, 0.0, 1.0], [0.0, -1.0, 1.0]];
+        assert!(!triangles_intersect([0, 1, 2], t, [0, 3, 4], outside));
+        // Same triangle twice.
+        assert!(triangles_intersect([0, 1, 2], t, [2, 0, 1], t));
+    }
+
+    #[test]
+    fn a_fan_folded_in_its_plane_is_found_by_both_checks() {
+        // A flat square of 4 triangles around a centre; then the centre is moved outside
+        // the square in its plane, so that triangles of the fan overlap.
+        let mut m = mesh(
+            vec![
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 2.0, 0.0],
+                [0.0, 2.0, 0.0],
+                [1.0, 1.0, 0.0],
+            ],
+            vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
+        );
+        assert!(crossing_triangle_pairs(&m).is_empty());
+        m.vertices[4] = [3.0, 1.0, 0.0];
+        let all = crossing_triangle_pairs(&m);
+        assert!(!all.is_empty());
+        let local = crossings_involving(&m, &[0, 1, 2, 3]);
+        assert_eq!(local, all);
+        // Only the pairs involving triangle 3.
+        let with_3: Vec<[u32; 2]> = all.iter().copied().filter(|p| p.contains(&3)).collect();
+        assert_eq!(crossings_involving(&m, &[3]), with_3);
+    }
+
+    #[test]
+    fn local_check_agrees_with_the_full_check_on_a_tangled_sphere() {
+        use crate::mesh::test_meshes::icosphere;
+        let mut sphere = icosphere(2.0, [0.0; 3], 3, 2);
+        for v in (0..sphere.vertices.len()).step_by(7) {
+            sphere.vertices[v] = sphere.vertices[v].map(|x| -0.9 * x);
+        }
+        let all = crossing_triangle_pairs(&sphere);
+        assert!(!all.is_empty());
+        let every: Vec<u32> = (0..sphere.triangles.len() as u32).collect();
+        assert_eq!(crossings_involving(&sphere, &every), all);
+        let some: Vec<u32> = (0..sphere.triangles.len() as u32).step_by(5).collect();
+        let expected: Vec<[u32; 2]> = all
+            .iter()
+            .copied()
+            .filter(|p| some.contains(&p[0]) || some.contains(&p[1]))
+            .collect();
+        assert_eq!(crossings_involving(&sphere, &some), expected);
     }
 }

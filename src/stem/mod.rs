@@ -1,0 +1,6 @@
+//! STEM: the enhancement of a tissue mesh for finite elements (paper §2.3.3) — the mesh
+//! made regular (remeshing to a target edge length, flips towards valence 6), faithful to
+//! the image (forces pulling the walls, junction lines and corners to the image's), and
+//! embedded (no two triangles intersect, every move checked with exact predicates).
+
+pub mod skeleton;
