@@ -128,8 +128,13 @@ fn coplanar_overlap(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
         ];
         s.iter().all(|&v| v > 0.0) || s.iter().all(|&v| v < 0.0)
     };
-    u2.iter().chain([centroid(u2)].iter()).any(|&p| inside(t2, p))
-        || t2.iter().chain([centroid(t2)].iter()).any(|&p| inside(u2, p))
+    u2.iter()
+        .chain([centroid(u2)].iter())
+        .any(|&p| inside(t2, p))
+        || t2
+            .iter()
+            .chain([centroid(t2)].iter())
+            .any(|&p| inside(u2, p))
 }
 
 /// A uniform grid over a bounding box with cells about the mean edge length.
@@ -185,43 +190,59 @@ impl Grid {
     }
 }
 
-/// The triangles of a mesh bucketed by grid cell: `(cell key, triangle)` sorted by key.
-struct Buckets<'m> {
-    mesh: &'m TissueMesh,
+/// The triangles of a mesh bucketed by the cells of a uniform grid: the spatial index of
+/// the local checks. Each triangle's box may be enlarged to cover the positions its
+/// vertices can move to ([`TriangleIndex::covering`]), so that one index serves every
+/// intermediate state of a batch of moves.
+pub struct TriangleIndex {
     grid: Grid,
     boxes: Vec<[Vec3; 2]>,
     keyed: Vec<(u64, u32)>,
 }
 
-impl<'m> Buckets<'m> {
-    fn new(mesh: &'m TissueMesh) -> Option<Buckets<'m>> {
+impl TriangleIndex {
+    /// The index of the triangles of `mesh` at their current positions (None for a mesh
+    /// without vertices).
+    pub fn new(mesh: &TissueMesh) -> Option<TriangleIndex> {
+        Self::covering(mesh, None)
+    }
+
+    /// The index of the triangles of `mesh` with boxes covering both the current vertex
+    /// positions and `targets` (one per vertex): valid for any positions on the segments
+    /// between the two, as long as the triangles themselves do not change.
+    pub fn covering(mesh: &TissueMesh, targets: Option<&[Vec3]>) -> Option<TriangleIndex> {
         let grid = Grid::of(mesh)?;
         let boxes: Vec<[Vec3; 2]> = (0..mesh.triangles.len())
             .into_par_iter()
-            .map(|t| bounding_box(mesh.triangle_points(t)))
+            .map(|t| {
+                let b = bounding_box(mesh.triangle_points(t));
+                match targets {
+                    Some(x) => {
+                        let tri = mesh.triangles[t];
+                        let c = bounding_box(tri.map(|v| x[v as usize]));
+                        union_box(b, c)
+                    }
+                    None => b,
+                }
+            })
             .collect();
         let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
             .into_par_iter()
             .flat_map_iter(|t| grid.cells_of(boxes[t as usize]).map(move |k| (k, t)))
             .collect();
         keyed.par_sort_unstable();
-        Some(Buckets {
-            mesh,
-            grid,
-            boxes,
-            keyed,
-        })
+        Some(TriangleIndex { grid, boxes, keyed })
     }
 
-    /// Whether triangles `t` and `u` (boxes overlapping) intersect.
-    fn pair_intersects(&self, t: u32, u: u32) -> bool {
-        let m = self.mesh;
+    /// Whether triangles `t` and `u` of `mesh` (at its current positions, within the
+    /// indexed boxes) intersect.
+    fn pair_intersects(&self, mesh: &TissueMesh, t: u32, u: u32) -> bool {
         boxes_overlap(self.boxes[t as usize], self.boxes[u as usize])
             && triangles_intersect(
-                m.triangles[t as usize],
-                m.triangle_points(t as usize),
-                m.triangles[u as usize],
-                m.triangle_points(u as usize),
+                mesh.triangles[t as usize],
+                mesh.triangle_points(t as usize),
+                mesh.triangles[u as usize],
+                mesh.triangle_points(u as usize),
             )
     }
 
@@ -231,36 +252,61 @@ impl<'m> Buckets<'m> {
         let end = start + self.keyed[start..].partition_point(|x| x.0 == key);
         &self.keyed[start..end]
     }
+
+    /// Every intersecting pair (t, u), t < u, of `mesh` (the mesh indexed, its vertices
+    /// anywhere within the indexed boxes), sorted.
+    pub fn all_crossings(&self, mesh: &TissueMesh) -> Vec<[u32; 2]> {
+        let groups: Vec<&[(u64, u32)]> = self
+            .keyed
+            .chunk_by(|x, y| x.0 == y.0)
+            .filter(|b| b.len() > 1)
+            .collect();
+        let mut pairs: Vec<[u32; 2]> = groups
+            .par_iter()
+            .flat_map_iter(|bucket| {
+                let mut found = Vec::new();
+                for (i, &(_, t)) in bucket.iter().enumerate() {
+                    for &(_, u) in &bucket[i + 1..] {
+                        if self.pair_intersects(mesh, t, u) {
+                            found.push([t.min(u), t.max(u)]);
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        pairs
+    }
+
+    /// The intersecting pairs (t, u), t < u, of `mesh` where t or u is one of `triangles`,
+    /// sorted (same conditions as [`TriangleIndex::all_crossings`]).
+    pub fn crossings_involving(&self, mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]> {
+        let mut pairs: Vec<[u32; 2]> = triangles
+            .par_iter()
+            .flat_map_iter(|&t| {
+                let mut found = Vec::new();
+                for key in self.grid.cells_of(self.boxes[t as usize]) {
+                    for &(_, u) in self.bucket(key) {
+                        if u != t && self.pair_intersects(mesh, t, u) {
+                            found.push([t.min(u), t.max(u)]);
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        pairs
+    }
 }
 
 /// The pairs (t, u), t < u, of triangles of `mesh` whose interiors intersect (see the
 /// module documentation), sorted.
 pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
-    let Some(buckets) = Buckets::new(mesh) else {
-        return Vec::new();
-    };
-    let groups: Vec<&[(u64, u32)]> = buckets
-        .keyed
-        .chunk_by(|x, y| x.0 == y.0)
-        .filter(|b| b.len() > 1)
-        .collect();
-    let mut pairs: Vec<[u32; 2]> = groups
-        .par_iter()
-        .flat_map_iter(|bucket| {
-            let mut found = Vec::new();
-            for (i, &(_, t)) in bucket.iter().enumerate() {
-                for &(_, u) in &bucket[i + 1..] {
-                    if buckets.pair_intersects(t, u) {
-                        found.push([t.min(u), t.max(u)]);
-                    }
-                }
-            }
-            found
-        })
-        .collect();
-    pairs.par_sort_unstable();
-    pairs.dedup();
-    pairs
+    TriangleIndex::new(mesh).map_or_else(Vec::new, |index| index.all_crossings(mesh))
 }
 
 /// The pairs (t, u), t < u, of intersecting triangles of `mesh` where t or u is one of
@@ -269,26 +315,16 @@ pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]
     if triangles.is_empty() {
         return Vec::new();
     }
-    let Some(buckets) = Buckets::new(mesh) else {
-        return Vec::new();
-    };
-    let mut pairs: Vec<[u32; 2]> = triangles
-        .par_iter()
-        .flat_map_iter(|&t| {
-            let mut found = Vec::new();
-            for key in buckets.grid.cells_of(buckets.boxes[t as usize]) {
-                for &(_, u) in buckets.bucket(key) {
-                    if u != t && buckets.pair_intersects(t, u) {
-                        found.push([t.min(u), t.max(u)]);
-                    }
-                }
-            }
-            found
-        })
-        .collect();
-    pairs.par_sort_unstable();
-    pairs.dedup();
-    pairs
+    TriangleIndex::new(mesh)
+        .map_or_else(Vec::new, |index| index.crossings_involving(mesh, triangles))
+}
+
+/// The smallest box containing boxes `a` and `b`.
+fn union_box(a: [Vec3; 2], b: [Vec3; 2]) -> [Vec3; 2] {
+    [
+        [0, 1, 2].map(|k| a[0][k].min(b[0][k])),
+        [0, 1, 2].map(|k| a[1][k].max(b[1][k])),
+    ]
 }
 
 /// The axis-aligned bounding box [min, max] of a triangle.

@@ -1,0 +1,201 @@
+//! The embedding guard of STEM: applies a batch of proposed vertex positions and shortens
+//! or undoes the moves that would make two triangles intersect (exact test of
+//! `mesh::intersections`, on a grid whose boxes cover both the old and the proposed
+//! positions, so one index serves every round of the batch).
+//!
+//! Pairs that already intersect before the batch ("tolerated", e.g. crossings the DRACO
+//! mesh came with) do not block a move, but a pair that stops intersecting leaves the
+//! tolerated set for good, so the count of intersecting pairs never grows and reaches 0
+//! once the tolerated pairs are resolved.
+//!
+//! Rounds: every vertex of a newly intersecting pair that moved goes back halfway towards
+//! its old position, and all the way after [`HALVINGS`] rounds; only the triangles around
+//! the vertices moved back are checked again. It ends because each round moves at least
+//! one vertex back, and the old positions are free of new intersections.
+
+use crate::geometry::vec::{Vec3, add, scale};
+use crate::mesh::TissueMesh;
+use crate::mesh::intersections::TriangleIndex;
+use crate::mesh::topology::Csr;
+
+/// Rounds a vertex is moved back halfway before it is put back where it was.
+pub const HALVINGS: u8 = 2;
+
+/// What one guarded batch did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GuardStats {
+    /// Vertices whose proposed position differed from the current one.
+    pub proposed: usize,
+    /// Moves shortened (at least once) to avoid an intersection.
+    pub shortened: usize,
+    /// Moves undone entirely.
+    pub rejected: usize,
+    /// Check rounds run.
+    pub rounds: usize,
+}
+
+impl GuardStats {
+    /// Adds the counts of `other`.
+    pub fn add(&mut self, other: GuardStats) {
+        self.proposed += other.proposed;
+        self.shortened += other.shortened;
+        self.rejected += other.rejected;
+        self.rounds += other.rounds;
+    }
+}
+
+/// Moves the vertices of `mesh` to `proposed` (one position per vertex), except where that
+/// would make triangles intersect that are not in `tolerated` (sorted pairs); updates
+/// `tolerated` to the tolerated pairs that still intersect. `vertex_triangles` row `v`
+/// lists the triangles of vertex `v`.
+pub fn apply_moves(
+    mesh: &mut TissueMesh,
+    vertex_triangles: &Csr,
+    proposed: &[Vec3],
+    tolerated: &mut Vec<[u32; 2]>,
+) -> GuardStats {
+    let old = mesh.vertices.clone();
+    let moved: Vec<u32> = (0..old.len() as u32)
+        .filter(|&v| proposed[v as usize] != old[v as usize])
+        .collect();
+    let mut stats = GuardStats {
+        proposed: moved.len(),
+        ..GuardStats::default()
+    };
+    if moved.is_empty() {
+        return stats;
+    }
+    let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
+        return stats;
+    };
+    mesh.vertices.copy_from_slice(proposed);
+    let mut halvings = vec![0u8; old.len()];
+    let mut check = triangles_of(vertex_triangles, &moved);
+    loop {
+        let found = index.crossings_involving(mesh, &check);
+        let new: Vec<[u32; 2]> = found
+            .into_iter()
+            .filter(|p| tolerated.binary_search(p).is_err())
+            .collect();
+        if new.is_empty() {
+            break;
+        }
+        stats.rounds += 1;
+        let mut back: Vec<u32> = new
+            .iter()
+            .flatten()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .filter(|&v| mesh.vertices[v as usize] != old[v as usize])
+            .collect();
+        back.sort_unstable();
+        back.dedup();
+        if back.is_empty() {
+            // Only unmoved triangles: the pair intersected before the batch but was not
+            // listed as tolerated. Tolerate it rather than loop.
+            tolerated.extend(new);
+            tolerated.sort_unstable();
+            tolerated.dedup();
+            break;
+        }
+        for &v in &back {
+            let v = v as usize;
+            if halvings[v] == 0 {
+                stats.shortened += 1;
+            }
+            halvings[v] += 1;
+            mesh.vertices[v] = if halvings[v] > HALVINGS {
+                stats.rejected += 1;
+                old[v]
+            } else {
+                scale(add(mesh.vertices[v], old[v]), 0.5)
+            };
+        }
+        check = triangles_of(vertex_triangles, &back);
+    }
+    stats.shortened -= stats.rejected.min(stats.shortened);
+    if !tolerated.is_empty() {
+        let still = index.crossings_involving(mesh, &tolerated_triangles(tolerated));
+        tolerated.retain(|p| still.binary_search(p).is_ok());
+    }
+    stats
+}
+
+/// The triangles of `vertices` (sorted, unique).
+fn triangles_of(vertex_triangles: &Csr, vertices: &[u32]) -> Vec<u32> {
+    let mut t: Vec<u32> = vertices
+        .iter()
+        .flat_map(|&v| vertex_triangles.row(v as usize).iter().copied())
+        .collect();
+    t.sort_unstable();
+    t.dedup();
+    t
+}
+
+/// The triangles of the pairs (sorted, unique).
+fn tolerated_triangles(pairs: &[[u32; 2]]) -> Vec<u32> {
+    let mut t: Vec<u32> = pairs.iter().flatten().copied().collect();
+    t.sort_unstable();
+    t.dedup();
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::intersections::crossing_triangle_pairs;
+    use crate::mesh::test_meshes::icosphere;
+
+    #[test]
+    fn a_move_through_the_sphere_is_undone_and_a_small_one_kept() {
+        let mut sphere = icosphere(2.0, [0.0; 3], 2, 2);
+        let topo = sphere.topology();
+        let mut proposed = sphere.vertices.clone();
+        // Vertex 0 through the far side; vertex 5 a little inward.
+        proposed[0] = sphere.vertices[0].map(|x| -1.5 * x);
+        proposed[5] = sphere.vertices[5].map(|x| 0.95 * x);
+        let mut tolerated = Vec::new();
+        let stats = apply_moves(
+            &mut sphere,
+            &topo.vertex_triangles,
+            &proposed,
+            &mut tolerated,
+        );
+        assert!(crossing_triangle_pairs(&sphere).is_empty());
+        assert_eq!(stats.proposed, 2);
+        assert!(stats.rounds >= 1);
+        assert_eq!(sphere.vertices[5], proposed[5]);
+        assert_ne!(sphere.vertices[0], proposed[0]);
+    }
+
+    #[test]
+    fn tolerated_crossings_do_not_block_and_leave_the_set_once_resolved() {
+        let mut sphere = icosphere(2.0, [0.0; 3], 2, 2);
+        let good = sphere.vertices[0];
+        sphere.vertices[0] = good.map(|x| -1.5 * x);
+        let mut tolerated = crossing_triangle_pairs(&sphere);
+        assert!(!tolerated.is_empty());
+        let topo = sphere.topology();
+        // Move an unrelated vertex: allowed, tolerated pairs stay.
+        let mut proposed = sphere.vertices.clone();
+        proposed[7] = proposed[7].map(|x| 0.97 * x);
+        apply_moves(
+            &mut sphere,
+            &topo.vertex_triangles,
+            &proposed,
+            &mut tolerated,
+        );
+        assert_eq!(sphere.vertices[7], proposed[7]);
+        assert!(!tolerated.is_empty());
+        // Put vertex 0 back: the crossings are resolved and forgotten.
+        let mut proposed = sphere.vertices.clone();
+        proposed[0] = good;
+        apply_moves(
+            &mut sphere,
+            &topo.vertex_triangles,
+            &proposed,
+            &mut tolerated,
+        );
+        assert!(tolerated.is_empty());
+        assert!(crossing_triangle_pairs(&sphere).is_empty());
+    }
+}
