@@ -381,7 +381,7 @@ mod tests {
         let w = cross(n, u);
         let o = [1.0, -2.0, 0.5];
         let p = |s: f64, t: f64| add(o, add(scale(u, s), scale(w, t)));
-        let tris = vec![
+        let tris = [
             [p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)],
             [p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
             [p(2.0, 0.0), p(3.0, 0.5), p(2.5, 2.0)],
