@@ -11,6 +11,7 @@ use crate::mesh::curvature::outer_surface_curvature;
 use crate::mesh::intersections::crossing_triangle_pairs;
 use crate::mesh::properties::{cell_geometry, wall_geometry};
 use crate::mesh::{CellProperties, TissueMesh, Topology, invariants};
+use crate::stem::StemReport;
 use std::ffi::c_char;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -39,6 +40,8 @@ pub(crate) struct MeshValue {
     crossings: OnceLock<Vec<[u32; 2]>>,
     /// User per-cell values written with the mesh.
     pub properties: CellProperties,
+    /// The report of the STEM run that made this mesh, if one did.
+    pub stem_report: Option<StemReport>,
 }
 
 impl MeshValue {
@@ -52,7 +55,22 @@ impl MeshValue {
             curvature: OnceLock::new(),
             crossings: OnceLock::new(),
             properties: CellProperties::new(),
+            stem_report: None,
         }
+    }
+
+    /// Wraps a mesh made by STEM, with its report.
+    pub fn enhanced(mesh: TissueMesh, report: StemReport) -> Self {
+        MeshValue {
+            stem_report: Some(report),
+            ..MeshValue::new(mesh)
+        }
+    }
+
+    /// Replaces the mesh by its STEM enhancement and keeps the report (user values stay).
+    pub fn set_enhanced(&mut self, mesh: TissueMesh, report: StemReport) {
+        self.replace_mesh(mesh);
+        self.stem_report = Some(report);
     }
 
     /// The derived topology (computed once).

@@ -26,5 +26,6 @@ pub mod options;
 pub mod progress;
 pub mod quality;
 pub mod status;
+pub mod stem;
 pub mod tissue;
 pub mod version;

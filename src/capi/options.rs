@@ -10,6 +10,7 @@ use crate::draco::optimize::OptimizeOptions;
 use crate::draco::pipeline::{DracoOptions, Method};
 use crate::draco::triangulate::InterfaceTriangulation;
 use crate::image::LoadOptions;
+use crate::stem::StemOptions;
 use std::ffi::c_char;
 
 /// Settings for loading, analysis and the pipeline steps. Create with
@@ -31,6 +32,11 @@ pub(crate) struct OptionValues {
     pub analysis: AnalysisOptions,
     /// Voronoi-Star, DRACO-Star or layers.
     pub method: Method,
+    /// Whether `dracostem_tissue_mesh` enhances the reconstruction with STEM
+    /// (methods `draco-stem`, `voronoi-stem`, `layers-stem`).
+    pub stem_after: bool,
+    /// STEM parameters (`stem_*` keys; `dracostem_mesh_enhance` and the `-stem` methods).
+    pub stem: StemOptions,
     /// Number of DRACO annealing cycles (`None`: the default, 3).
     pub optimize_cycles: Option<usize>,
     /// Interface triangulation: star or constrained Delaunay.
@@ -72,7 +78,7 @@ pub(crate) const OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "method",
-        "meshing method: voronoi, draco or layers (default draco)",
+        "meshing method: voronoi, draco or layers, or one of them followed by STEM: draco-stem, voronoi-stem, layers-stem (default draco)",
     ),
     (
         "optimize_cycles",
@@ -147,13 +153,19 @@ fn parse_bool(key: &str, value: &str) -> CallResult<bool> {
     }
 }
 
-fn parse_method(value: &str) -> CallResult<Method> {
-    match value.trim() {
-        "voronoi" => Ok(Method::Voronoi),
-        "draco" => Ok(Method::Draco),
-        "layers" => Ok(Method::Layers),
+/// A method name, optionally with the `-stem` suffix: the method and whether STEM follows.
+fn parse_method(value: &str) -> CallResult<(Method, bool)> {
+    let given = value.trim();
+    let (base, stem) = match given.strip_suffix("-stem") {
+        Some(base) => (base, true),
+        None => (given, false),
+    };
+    match base {
+        "voronoi" => Ok((Method::Voronoi, stem)),
+        "draco" => Ok((Method::Draco, stem)),
+        "layers" => Ok((Method::Layers, stem)),
         _ => Err(Failure::invalid(format!(
-            "option `method`: `{value}` is not voronoi, draco or layers"
+            "option `method`: `{value}` is not voronoi, draco, layers, draco-stem, voronoi-stem or layers-stem"
         ))),
     }
 }
@@ -204,7 +216,7 @@ impl OptionValues {
             "seed" => self.seed = parse_number(key, value)?,
             "margin_voxels" => self.analysis.margin_voxels = parse_number(key, value)?,
             "components" => self.analysis.components = parse_bool(key, value)?,
-            "method" => self.method = parse_method(value)?,
+            "method" => (self.method, self.stem_after) = parse_method(value)?,
             "optimize_cycles" => self.optimize_cycles = Some(parse_number(key, value)?),
             "triangulation" => self.triangulation = parse_triangulation(value)?,
             "delaunay_z_scale" => self.pipeline.delaunay_z_scale = parse_positive(key, value)?,
@@ -226,8 +238,13 @@ impl OptionValues {
             }
             "surface_push" => self.pipeline.dual.surface_push = parse_bool(key, value)?,
             "untangle" => self.pipeline.dual.untangle = parse_bool(key, value)?,
+            _ if super::stem::set_stem_option(&mut self.stem, key, value)? => {}
             _ => {
-                let known: Vec<&str> = OPTION_KEYS.iter().map(|(k, _)| *k).collect();
+                let known: Vec<&str> = OPTION_KEYS
+                    .iter()
+                    .chain(super::stem::STEM_OPTION_KEYS)
+                    .map(|(k, _)| *k)
+                    .collect();
                 return Err(Failure::invalid(format!(
                     "unknown option `{key}` (known: {})",
                     known.join(", ")
@@ -294,7 +311,15 @@ pub unsafe extern "C" fn dracostem_options_free(
 /// integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
 /// `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
 /// `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint`,
-/// `surface_push` and `untangle` (true/false, default true). An unknown key or a malformed value gives
+/// `surface_push` and `untangle` (true/false, default true), and the STEM keys
+/// `stem_edge_length` (µm or "auto"), `stem_triangles_per_cell`, `stem_split`,
+/// `stem_remesh_iterations`, `stem_project_surface`, `stem_iterations`, `stem_sigma`,
+/// `stem_sigma_decay`, `stem_taubin_sigma`, `stem_weight_taubin`, `stem_weight_laplacian`,
+/// `stem_weight_planarization`, `stem_weight_epidermis_planarization`,
+/// `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
+/// `stem_attach_max_distance`, `stem_flip_passes`, `stem_flip_valence_weight`,
+/// `stem_smoothing_iterations`, `stem_untangle_rounds` (see the README for their defaults
+/// and meaning). An unknown key or a malformed value gives
 /// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
 ///
 /// # Safety

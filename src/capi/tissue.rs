@@ -3,7 +3,7 @@
 
 use super::ffi::{self, Failure, HandleType};
 use super::image::dracostem_image;
-use super::mesh::{dracostem_mesh, mesh_handle};
+use super::mesh::{MeshValue, dracostem_mesh, mesh_handle};
 use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
@@ -11,6 +11,7 @@ use crate::analysis::{ImageAdjacency, analyze};
 use crate::draco::pipeline::{DracoInput, reconstruct};
 use crate::image::LabelVolume;
 use crate::progress::Progress;
+use crate::stem::{StemImage, enhance};
 use std::ffi::{c_char, c_void};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -324,8 +325,10 @@ pub unsafe extern "C" fn dracostem_tissue_wall_area(
 /// (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
 /// available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
 /// and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
-/// voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and
-/// receives the error message. `progress` may be
+/// voronoi, draco or layers; with the suffix `-stem`, e.g. `draco-stem`, the mesh is then
+/// enhanced by STEM as `dracostem_mesh_enhance` does, and its report is readable with
+/// `dracostem_mesh_stem_report`), the seed, `optimize_cycles`, `triangulation` and the
+/// `stem_*` parameters, and receives the error message. `progress` may be
 /// NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`, no mesh). `*out` receives a
 /// new mesh (free it with `dracostem_mesh_free`), written only on success.
 ///
@@ -349,7 +352,17 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
         let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
         let progress = Progress::new(&callback);
         let output = reconstruct(t.input(), &values.draco_options(), &progress)?;
-        out.write(mesh_handle(output.mesh));
+        if values.stem_after {
+            let input = t.input();
+            let image = StemImage {
+                volume: input.volume,
+                corners: input.corners,
+            };
+            let (mesh, report) = enhance(&output.mesh, Some(image), &values.stem, &progress)?;
+            out.write(ffi::new_handle::<dracostem_mesh>(MeshValue::enhanced(mesh, report)));
+        } else {
+            out.write(mesh_handle(output.mesh));
+        }
         Ok(())
     })
 }

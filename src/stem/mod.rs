@@ -7,3 +7,6 @@ pub mod forces;
 pub mod guard;
 pub mod optimize;
 pub mod skeleton;
+pub mod enhance;
+
+pub use enhance::{StemImage, StemOptions, StemReport, enhance};

@@ -1,5 +1,5 @@
 //! The `dracostem` command-line tool over the Rust API: `info`, `synth`, `mesh`,
-//! `quality`. Std-only argument parsing; `--json` prints one JSON object on stdout.
+//! `quality`, `enhance`. Std-only argument parsing; `--json` prints one JSON object on stdout.
 
 mod args;
 mod demo;
@@ -8,6 +8,7 @@ mod json;
 mod mesh;
 mod progress;
 mod quality;
+mod stem;
 mod synth;
 
 use std::process::ExitCode;
@@ -18,8 +19,10 @@ dracostem — DRACO-STEM meshes of plant tissue from segmented 3D cell-label ima
 usage:
   dracostem info IMAGE|--demo [--json] [--background N] [--barycenters FILE.xyz]
   dracostem synth [--seed N] [--preset default|hard] [knobs...] -o OUT.tif
-  dracostem mesh IMAGE|--demo -o OUT.ply [--method voronoi|draco|layers] [--triangulation star|cdt]
+  dracostem mesh IMAGE|--demo -o OUT.ply [--method draco-stem|draco|voronoi|layers[-stem]]
+                 [--triangulation star|cdt] [--edge-length L] [--stem-iterations N]
                  [--seed N] [--json] [--report DIR] [--ascii]
+  dracostem enhance MESH.ply IMAGE -o OUT.ply [--edge-length L] [--json] [--report DIR]
   dracostem quality MESH.ply [MESH.ply...] IMAGE [--json] [--report DIR]
   dracostem help [COMMAND]      (or dracostem COMMAND --help)
   dracostem --version
@@ -28,11 +31,12 @@ IMAGE: .inr, .inr.gz or .tif/.tiff label image (recognised by content).
 ";
 
 /// The commands with their option lists, in the order of the usage text.
-const COMMANDS: [(&str, &[args::OptSpec]); 4] = [
+const COMMANDS: [(&str, &[args::OptSpec]); 5] = [
     ("info", info::SPECS),
     ("synth", synth::SPECS),
     ("mesh", mesh::SPECS),
     ("quality", quality::SPECS),
+    ("enhance", stem::SPECS),
 ];
 
 /// The usage text followed by the options of every command.
@@ -41,6 +45,9 @@ fn full_usage() -> String {
     for (name, specs) in COMMANDS {
         text.push_str(&format!("\noptions of `dracostem {name}`:\n"));
         text.push_str(&args::help_lines(specs));
+        if name == "mesh" || name == "enhance" {
+            text.push_str(&args::help_lines(stem::STEM_SPECS));
+        }
     }
     text
 }
@@ -88,6 +95,7 @@ fn help(command: Option<&str>) -> CliResult {
         Some("synth") => print!("{}", synth::help()),
         Some("mesh") => print!("{}", mesh::help()),
         Some("quality") => print!("{}", quality::help()),
+        Some("enhance") => print!("{}", stem::help()),
         Some(other) => return Err(CliError::usage(format!("unknown command `{other}`"))),
     }
     Ok(())
@@ -107,6 +115,7 @@ fn run(argv: &[String]) -> CliResult {
         "synth" => synth::run(rest),
         "mesh" => mesh::run(rest),
         "quality" => quality::run(rest),
+        "enhance" => stem::run(rest),
         "help" | "--help" | "-h" => help(rest.first().map(String::as_str)),
         "--version" | "-V" | "version" => {
             println!("dracostem {}", env!("CARGO_PKG_VERSION"));

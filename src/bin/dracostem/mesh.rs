@@ -1,10 +1,12 @@
-//! `dracostem mesh IMAGE|--demo -o OUT`: the Voronoi-Star or DRACO-Star pipeline from a
-//! label image to a wall mesh file (format from the extension), with counts and the time
-//! of each step; `--report DIR` adds the quality table, JSON and spider plot.
+//! `dracostem mesh IMAGE|--demo -o OUT`: DRACO-STEM (default), DRACO-Star, Voronoi-Star or
+//! the layer reconstruction, from a label image to a wall mesh file (format from the
+//! extension), with counts and the time of each step; `--report DIR` adds the quality
+//! table, JSON and spider plot.
 
 use crate::args::{Args, OptSpec, help_lines};
 use crate::json::Json;
 use crate::progress::{TerminalProgress, timed};
+use crate::stem::{STEM_SPECS, add_seconds, report_json, stem_options};
 use crate::{CliError, CliResult, demo, quality};
 use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::draco::pipeline::{DracoInput, DracoOptions, Method, reconstruct};
@@ -14,6 +16,7 @@ use dracostem::io::{Format, WriteOptions, write_with};
 use dracostem::mesh::intersections::crossing_triangle_pairs;
 use dracostem::mesh::invariants;
 use dracostem::progress::Progress;
+use dracostem::stem::{StemImage, enhance};
 use std::path::Path;
 
 /// The options of `mesh`.
@@ -31,7 +34,7 @@ pub const SPECS: &[OptSpec] = &[
     OptSpec {
         name: "method",
         takes_value: true,
-        help: "voronoi (Voronoi-Star), draco (DRACO-Star, default) or layers (L1-L2 layer reconstruction)",
+        help: "draco-stem (default), draco (DRACO-Star), voronoi (Voronoi-Star), layers (L1-L2 layer reconstruction); any of them with -stem enhanced by STEM",
     },
     OptSpec {
         name: "triangulation",
@@ -74,21 +77,43 @@ pub const SPECS: &[OptSpec] = &[
 pub fn help() -> String {
     format!(
         "usage: dracostem mesh IMAGE|--demo -o OUT.ply [options]\n\n\
-         Meshes the cell walls of a label image (Voronoi-Star or DRACO-Star; with\n\
-         --triangulation cdt, Voronoi-CDT or DRACO-CDT).\n\n{}",
-        help_lines(SPECS)
+         Meshes the cell walls of a label image: DRACO-STEM by default (DRACO's adjacency\n\
+         complex, then STEM: a regular mesh attached to the image, no intersecting\n\
+         triangles); DRACO-Star, Voronoi-Star or the layer reconstruction with --method\n\
+         (with --triangulation cdt, Voronoi-CDT or DRACO-CDT).\n\n{}{}",
+        help_lines(SPECS),
+        help_lines(STEM_SPECS)
     )
 }
 
-fn method(args: &Args) -> Result<Method, CliError> {
-    match args.value("method").unwrap_or("draco") {
-        "voronoi" => Ok(Method::Voronoi),
-        "draco" => Ok(Method::Draco),
-        "layers" => Ok(Method::Layers),
-        other => Err(CliError::usage(format!(
-            "--method: `{other}` is not voronoi, draco or layers"
-        ))),
-    }
+/// The reconstruction method and whether STEM follows it (`--method NAME[-stem]`).
+fn method(args: &Args) -> Result<(Method, bool), CliError> {
+    let given = args.value("method").unwrap_or("draco-stem");
+    let (base, stem) = match given.strip_suffix("-stem") {
+        Some(base) => (base, true),
+        None => (given, false),
+    };
+    let method = match base {
+        "voronoi" => Method::Voronoi,
+        "draco" => Method::Draco,
+        "layers" => Method::Layers,
+        _ => {
+            return Err(CliError::usage(format!(
+                "--method: `{given}` is not draco-stem, draco, voronoi or layers (or one of them with -stem)"
+            )));
+        }
+    };
+    Ok((method, stem))
+}
+
+/// The method's name in the JSON output.
+fn method_name(method: Method, stem: bool) -> String {
+    let base = match method {
+        Method::Voronoi => "voronoi",
+        Method::Draco => "draco",
+        Method::Layers => "layers",
+    };
+    if stem { format!("{base}-stem") } else { base.to_string() }
 }
 
 fn triangulation(args: &Args) -> Result<InterfaceTriangulation, CliError> {
@@ -103,7 +128,18 @@ fn triangulation(args: &Args) -> Result<InterfaceTriangulation, CliError> {
 
 /// Runs `mesh` with the arguments after the command name.
 pub fn run(raw: &[String]) -> CliResult {
-    let args = Args::parse(raw, SPECS)?;
+    let all: Vec<OptSpec> = SPECS
+        .iter()
+        .chain(STEM_SPECS)
+        .map(|s| OptSpec {
+            name: s.name,
+            takes_value: s.takes_value,
+            help: s.help,
+        })
+        .collect();
+    let args = Args::parse(raw, &all)?;
+    let (method, with_stem) = method(&args)?;
+    let stem_options = stem_options(&args)?;
     let output = args
         .value("o")
         .ok_or_else(|| CliError::usage("missing -o OUT (the mesh file to write)"))?;
@@ -130,7 +166,7 @@ pub fn run(raw: &[String]) -> CliResult {
         timed(|| analyze(&volume, &AnalysisOptions::default(), &progress));
     let adjacency = adjacency?;
     let mut options = DracoOptions {
-        method: method(&args)?,
+        method,
         triangulation: triangulation(&args)?,
         seed,
         ..DracoOptions::default()
@@ -138,9 +174,26 @@ pub fn run(raw: &[String]) -> CliResult {
     options.dual.untangle = !args.flag("no-untangle");
     let input = DracoInput::new(&volume, &adjacency);
     let output_mesh = reconstruct(input, &options, &progress);
-    reporter.finish();
-    let output_mesh = output_mesh?;
-    let mesh = &output_mesh.mesh;
+    let output_mesh = match output_mesh {
+        Ok(m) => m,
+        Err(e) => {
+            reporter.finish();
+            return Err(e.into());
+        }
+    };
+    let stem = if with_stem {
+        let image = StemImage {
+            volume: &volume,
+            corners: &adjacency.corners,
+        };
+        let enhanced = enhance(&output_mesh.mesh, Some(image), &stem_options, &progress);
+        reporter.finish();
+        Some(enhanced?)
+    } else {
+        reporter.finish();
+        None
+    };
+    let mesh = stem.as_ref().map_or(&output_mesh.mesh, |(m, _)| m);
     invariants::check(mesh)?;
     let write_options = WriteOptions {
         cell_properties: None,
@@ -159,26 +212,23 @@ pub fn run(raw: &[String]) -> CliResult {
     let topo = mesh.topology();
     let (crossings, crossing_seconds) = timed(|| crossing_triangle_pairs(mesh));
     let t = &output_mesh.timings;
-    let seconds = Json::object()
+    let mut seconds = Json::object()
         .with("load", load_seconds)
         .with("analysis", analysis_seconds)
         .with("delaunay", t.delaunay.as_secs_f64())
         .with("carve", t.carve.as_secs_f64())
         .with("optimize", t.optimize.as_secs_f64())
         .with("dual", t.dual.as_secs_f64())
-        .with("triangulate", t.triangulate.as_secs_f64())
-        .with("write", write_seconds)
-        .with("intersections", crossing_seconds);
-    let summary = Json::object()
+        .with("triangulate", t.triangulate.as_secs_f64());
+    if let Some((_, report)) = &stem {
+        add_seconds(&mut seconds, report);
+    }
+    seconds.push("write", write_seconds);
+    seconds.push("intersections", crossing_seconds);
+    let cells = topo.cell_labels.len();
+    let mut summary = Json::object()
         .with("output", output.display().to_string())
-        .with(
-            "method",
-            match options.method {
-                Method::Voronoi => "voronoi",
-                Method::Draco => "draco",
-                Method::Layers => "layers",
-            },
-        )
+        .with("method", method_name(options.method, with_stem))
         .with(
             "triangulation",
             if options.triangulation == InterfaceTriangulation::Delaunay {
@@ -191,12 +241,19 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("cells", topo.cell_labels.len())
         .with("vertices", mesh.vertices.len())
         .with("triangles", mesh.triangles.len())
+        .with(
+            "triangles_per_cell",
+            mesh.triangles.len() as f64 / cells.max(1) as f64,
+        )
         .with("walls", topo.walls.len())
         .with("junction_edges", topo.junction_edges.len())
         .with("corners", topo.corners().len())
         .with("tetrahedra", output_mesh.complex.tetrahedra.len())
-        .with("crossing_triangle_pairs", crossings.len())
-        .with("seconds", seconds);
+        .with("crossing_triangle_pairs", crossings.len());
+    if let Some((_, report)) = &stem {
+        summary.push("stem", report_json(report));
+    }
+    summary.push("seconds", seconds);
     if args.flag("json") {
         println!("{}", summary.to_text());
     } else {
@@ -212,9 +269,8 @@ pub fn run(raw: &[String]) -> CliResult {
         );
         if !crossings.is_empty() {
             eprintln!(
-                "note: {} pairs of triangles cross each other (cells interpenetrate slightly \
-                 where dual vertices were moved); the mesh is valid topologically but not \
-                 embedded",
+                "note: {} pairs of triangles intersect (cells interpenetrate slightly where \
+                 vertices were moved); the mesh is valid topologically but not embedded",
                 crossings.len()
             );
         }

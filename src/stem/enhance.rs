@@ -1,0 +1,513 @@
+//! [`enhance`]: the STEM stages in order, with their options and per-stage report.
+//!
+//! 1. check: the input must be a valid tissue complex (`mesh::invariants`);
+//! 2. untangle: the intersecting triangle pairs the input comes with are resolved first
+//!    where local smoothing can do it (the rest stay tolerated and are retried at the end);
+//! 3. split: 1→4 midpoint subdivision (reference `split`);
+//! 4. remesh: isotropic remeshing to the target edge length, junction lines kept
+//!    ([`super::remesh`]);
+//! 5. project: outer-wall vertices onto the tissue surface of the image;
+//! 6. optimize: forces, image attachment, corners to the image corners, greedy flips
+//!    ([`super::optimize`]);
+//! 7. smooth: the reference's final Taubin pass with the corners fixed;
+//! 8. untangle again, then the final checks: invariants and the intersecting pairs left.
+//!
+//! Every vertex move of stages 2 and 5–8 goes through the embedding guard, every
+//! remeshing operation and flip through the same exact check, so the number of
+//! intersecting pairs never grows.
+
+use std::time::Instant;
+
+use super::flip::{FlipEnergy, flip_edges};
+use super::forces::{AttachTargets, ForceWeights};
+use super::guard::{GuardStats, apply_moves};
+use super::image_target::{BoundaryOptions, ImageBoundary};
+use super::optimize::{OptimizeOptions, OptimizeReport, optimize};
+use super::remesh::{RemeshOptions, RemeshReport, remesh};
+use super::skeleton::{Skeleton, VertexKind};
+use super::split::split_triangles;
+use crate::analysis::Corner;
+use crate::geometry::vec::{Vec3, add, scale, sub, triangle_area};
+use crate::image::LabelVolume;
+use crate::mesh::intersections::crossing_triangle_pairs;
+use crate::mesh::{TissueMesh, invariants};
+use crate::progress::Progress;
+use crate::{Error, ErrorKind, Result};
+
+/// The image a mesh is enhanced against.
+#[derive(Debug, Clone, Copy)]
+pub struct StemImage<'a> {
+    /// The label volume (its background label is the mesh's exterior).
+    pub volume: &'a LabelVolume,
+    /// The image corners (4-tuples with positions, µm) from the analysis.
+    pub corners: &'a [Corner],
+}
+
+/// Every parameter of STEM, with the defaults of the author's DRACO-STEM recipe where it
+/// has one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StemOptions {
+    /// Target edge length in µm; `None`: chosen so that the mesh has about
+    /// [`StemOptions::triangles_per_cell`] triangles per cell.
+    pub edge_length: Option<f64>,
+    /// Triangles per cell aimed at by the automatic edge length (the paper's complexity
+    /// target, 150).
+    pub triangles_per_cell: f64,
+    /// 1→4 split before remeshing.
+    pub split: bool,
+    /// Remeshing iterations (0: no remeshing).
+    pub remesh_iterations: usize,
+    /// Project the outer-wall vertices onto the image's tissue surface first.
+    pub project_surface: bool,
+    /// The optimization loop (iterations, step, weights, attachment distance).
+    pub optimize: OptimizeOptions,
+    /// Greedy flip passes after each optimization pass (0: no flips; reference 3).
+    pub flip_passes: usize,
+    /// Weight of the valence term of the flip energy (reference `neighborhood` 0.65).
+    pub flip_valence_weight: f64,
+    /// Iterations of the final Taubin smoothing with fixed corners (reference step 3).
+    pub smoothing_iterations: usize,
+    /// Rounds of local untangling (before remeshing and at the end).
+    pub untangle_rounds: usize,
+}
+
+impl Default for StemOptions {
+    fn default() -> Self {
+        StemOptions {
+            edge_length: None,
+            triangles_per_cell: 150.0,
+            split: true,
+            remesh_iterations: 5,
+            project_surface: true,
+            optimize: OptimizeOptions::default(),
+            flip_passes: 3,
+            flip_valence_weight: 0.65,
+            smoothing_iterations: 0,
+            untangle_rounds: 20,
+        }
+    }
+}
+
+/// Counts and seconds of an untangling stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UntangleReport {
+    /// Intersecting triangle pairs before.
+    pub crossings_before: usize,
+    /// Intersecting triangle pairs after.
+    pub crossings_after: usize,
+    /// Rounds run.
+    pub rounds: usize,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// What [`enhance`] did, stage by stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StemReport {
+    /// The target edge length used, µm.
+    pub edge_length: f64,
+    /// Untangling of the input.
+    pub untangle_input: UntangleReport,
+    /// Triangles after the 1→4 split (0 when skipped) and its seconds.
+    pub split: (usize, f64),
+    /// Remeshing.
+    pub remesh: RemeshReport,
+    /// Image boundary index: boundary samples and build seconds.
+    pub attach: (usize, f64),
+    /// Projection onto the tissue surface: guarded moves and seconds.
+    pub project: (GuardStats, f64),
+    /// The optimization loop.
+    pub optimize: OptimizeReport,
+    /// Final smoothing: guarded moves and seconds.
+    pub smooth: (GuardStats, f64),
+    /// Final untangling.
+    pub untangle: UntangleReport,
+    /// Triangles, vertices and cells of the result.
+    pub triangles: usize,
+    /// Vertices of the result.
+    pub vertices: usize,
+    /// Cells of the result.
+    pub cells: usize,
+    /// Intersecting triangle pairs of the result.
+    pub crossing_triangle_pairs: usize,
+    /// Wall-clock seconds of the whole step.
+    pub seconds: f64,
+}
+
+impl AttachTargets for ImageBoundary {
+    fn wall(&self, pair: [u32; 2], x: Vec3, max_distance: f64) -> Option<Vec3> {
+        self.wall_target(pair, x, max_distance)
+    }
+    fn junction(&self, triple: [u32; 3], x: Vec3, max_distance: f64) -> Option<Vec3> {
+        self.junction_target(triple, x, max_distance)
+    }
+}
+
+/// The edge length giving about `per_cell` triangles per cell of equilateral triangles
+/// over the walls of `mesh`: √(A / (per_cell · cells · √3/4)).
+pub fn automatic_edge_length(mesh: &TissueMesh, per_cell: f64) -> f64 {
+    let area: f64 = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_points(t);
+            triangle_area(a, b, c)
+        })
+        .sum();
+    let topo = mesh.topology();
+    let cells = topo.cell_labels.len().max(1) as f64;
+    (area / (per_cell * cells * 3f64.sqrt() / 4.0)).sqrt()
+}
+
+fn validate(options: &StemOptions) -> Result<()> {
+    let positive = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::invalid(format!("STEM option {name} must be positive, got {v}")))
+        }
+    };
+    if let Some(l) = options.edge_length {
+        positive("edge_length", l)?;
+    }
+    positive("triangles_per_cell", options.triangles_per_cell)?;
+    positive("sigma", options.optimize.sigma)?;
+    positive("taubin_sigma", options.optimize.taubin_sigma)?;
+    positive("attach_max_distance", options.optimize.attach_max_distance)?;
+    let d = options.optimize.sigma_decay;
+    if !(d.is_finite() && d > 0.0 && d <= 1.0) {
+        return Err(Error::invalid(format!(
+            "STEM option sigma_decay must be in (0, 1], got {d}"
+        )));
+    }
+    let w = options.optimize.weights;
+    for (name, v) in weight_list(&w) {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::invalid(format!(
+                "STEM weight {name} must be a finite number ≥ 0, got {v}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The force weights with their option names.
+pub fn weight_list(w: &ForceWeights) -> [(&'static str, f64); 7] {
+    [
+        ("taubin", w.taubin),
+        ("laplacian", w.laplacian),
+        ("planarization", w.planarization),
+        ("epidermis_planarization", w.epidermis_planarization),
+        ("convexity", w.convexity),
+        ("regularization", w.regularization),
+        ("image", w.image),
+    ]
+}
+
+/// Enhances `mesh` (a valid tissue complex) with STEM against `image` (or without image
+/// terms when `None`); returns the new mesh and the per-stage report. `mesh` itself is
+/// not modified, so a failure or a cancellation leaves the caller's mesh as it was.
+pub fn enhance(
+    mesh: &TissueMesh,
+    image: Option<StemImage>,
+    options: &StemOptions,
+    progress: &Progress,
+) -> Result<(TissueMesh, StemReport)> {
+    let start = Instant::now();
+    validate(options)?;
+    invariants::check(mesh).map_err(|e| {
+        Error::new(
+            ErrorKind::InvalidArgument,
+            format!("STEM needs a valid tissue mesh: {}", e.message),
+        )
+    })?;
+    if let Some(img) = image {
+        if img.volume.background() != mesh.exterior {
+            return Err(Error::invalid(format!(
+                "the mesh's exterior label {} is not the image's background label {}",
+                mesh.exterior,
+                img.volume.background()
+            )));
+        }
+    }
+    let mut report = StemReport {
+        edge_length: options
+            .edge_length
+            .unwrap_or_else(|| automatic_edge_length(mesh, options.triangles_per_cell)),
+        ..StemReport::default()
+    };
+    let mut work = mesh.clone();
+    let mut tolerated = crossing_triangle_pairs(&work);
+
+    // The image boundary index (attachment, projection).
+    let boundary = match image {
+        Some(img) => {
+            progress.report("stem attach", 0.0)?;
+            let t = Instant::now();
+            let b = ImageBoundary::build(img.volume, &BoundaryOptions::default());
+            report.attach = (b.stats().faces, t.elapsed().as_secs_f64());
+            Some(b)
+        }
+        None => None,
+    };
+    let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
+
+    report.untangle_input =
+        untangle(&mut work, &mut tolerated, targets, options, progress)?;
+
+    if options.split {
+        progress.report("stem split", 0.0)?;
+        let t = Instant::now();
+        work = split_triangles(&work);
+        tolerated = crossing_triangle_pairs(&work);
+        report.split = (work.triangles.len(), t.elapsed().as_secs_f64());
+    }
+    if options.remesh_iterations > 0 {
+        progress.report("stem remesh", 0.0)?;
+        let fixed = image_corner_flags(&work, image);
+        let remesh_options = RemeshOptions {
+            target_edge_length: report.edge_length,
+            iterations: options.remesh_iterations,
+            ..RemeshOptions::default()
+        };
+        let (remeshed, r) = remesh(&work, &fixed, &remesh_options)?;
+        work = remeshed;
+        report.remesh = r;
+        tolerated = crossing_triangle_pairs(&work);
+    }
+    if let (Some(b), true) = (boundary.as_ref(), options.project_surface) {
+        progress.report("stem project", 0.0)?;
+        let t = Instant::now();
+        let stats = project_onto_surface(&mut work, b, options, &mut tolerated);
+        report.project = (stats, t.elapsed().as_secs_f64());
+    }
+
+    let corners = corner_targets(&work, image);
+    let fixed = vec![false; work.vertices.len()];
+    let energy = FlipEnergy {
+        valence: options.flip_valence_weight,
+        ..FlipEnergy::default()
+    };
+    let passes = options.flip_passes;
+    let mut flip = |m: &mut TissueMesh, pinned: &[bool]| -> usize {
+        if passes == 0 {
+            0
+        } else {
+            flip_edges(m, pinned, &energy, passes).flips
+        }
+    };
+    report.optimize = optimize(
+        &mut work,
+        &fixed,
+        &corners,
+        targets,
+        &options.optimize,
+        &mut tolerated,
+        Some(&mut flip),
+        progress,
+    )?;
+
+    if options.smoothing_iterations > 0 {
+        let t = Instant::now();
+        let smooth = OptimizeOptions {
+            iterations: options.smoothing_iterations,
+            weights: ForceWeights {
+                taubin: 0.65,
+                laplacian: 0.0,
+                planarization: 0.0,
+                epidermis_planarization: 0.0,
+                convexity: 0.0,
+                regularization: 0.0,
+                image: 0.0,
+            },
+            ..options.optimize.clone()
+        };
+        let pinned = corner_flags(&work, image);
+        let r = optimize(
+            &mut work,
+            &pinned,
+            &[],
+            None,
+            &smooth,
+            &mut tolerated,
+            None,
+            progress,
+        )?;
+        report.smooth = (r.guard, t.elapsed().as_secs_f64());
+    }
+
+    report.untangle = untangle(&mut work, &mut tolerated, targets, options, progress)?;
+    invariants::check(&work)?;
+    let left = crossing_triangle_pairs(&work);
+    report.crossing_triangle_pairs = left.len();
+    report.triangles = work.triangles.len();
+    report.vertices = work.vertices.len();
+    report.cells = work.topology().cell_labels.len();
+    report.seconds = start.elapsed().as_secs_f64();
+    progress.report("stem", 1.0)?;
+    Ok((work, report))
+}
+
+/// Flags of the vertices that are mesh corners matching an image corner (they must not be
+/// remeshed away or moved other than to their image position).
+fn image_corner_flags(mesh: &TissueMesh, image: Option<StemImage>) -> Vec<bool> {
+    let mut flags = vec![false; mesh.vertices.len()];
+    for (v, _) in corner_targets(mesh, image) {
+        flags[v as usize] = true;
+    }
+    flags
+}
+
+/// Flags of every skeleton corner (fixed during the final smoothing).
+fn corner_flags(mesh: &TissueMesh, image: Option<StemImage>) -> Vec<bool> {
+    let topo = mesh.topology();
+    let skeleton = Skeleton::new(mesh, &topo, None);
+    let mut flags: Vec<bool> = skeleton
+        .kinds
+        .iter()
+        .map(|&k| k == VertexKind::Corner)
+        .collect();
+    for (v, _) in corner_targets(mesh, image) {
+        flags[v as usize] = true;
+    }
+    flags
+}
+
+/// The mesh corners whose label 4-tuple is an image corner, with the image position (the
+/// mean when a vertex matches several tuples).
+fn corner_targets(mesh: &TissueMesh, image: Option<StemImage>) -> Vec<(u32, Vec3)> {
+    let Some(img) = image else {
+        return Vec::new();
+    };
+    let topo = mesh.topology();
+    let mut out: Vec<(u32, Vec3)> = Vec::new();
+    let mut sums: Vec<(u32, Vec3, usize)> = Vec::new();
+    for c in topo.corners() {
+        let Ok(i) = img.corners.binary_search_by(|k| k.labels.cmp(&c.labels)) else {
+            continue;
+        };
+        let p = img.corners[i].position;
+        match sums.last_mut() {
+            Some((v, s, n)) if *v == c.vertex => {
+                *s = add(*s, p);
+                *n += 1;
+            }
+            _ => sums.push((c.vertex, p, 1)),
+        }
+    }
+    for (v, s, n) in sums {
+        out.push((v, scale(s, 1.0 / n as f64)));
+    }
+    out
+}
+
+/// Moves the outer vertices (those touching the exterior) onto the tissue surface: wall
+/// vertices to the boundary of their cell with the background, surface-junction vertices
+/// to the image's junction line of their two cells and the background; guarded.
+fn project_onto_surface(
+    mesh: &mut TissueMesh,
+    boundary: &ImageBoundary,
+    options: &StemOptions,
+    tolerated: &mut Vec<[u32; 2]>,
+) -> GuardStats {
+    let topo = mesh.topology();
+    let skeleton = Skeleton::new(mesh, &topo, Some(&image_corner_flags_from(&topo, mesh)));
+    let max = options.optimize.attach_max_distance;
+    let proposed: Vec<Vec3> = (0..mesh.vertices.len())
+        .map(|v| {
+            let x = mesh.vertices[v];
+            if !topo.epidermal_vertices[v] {
+                return x;
+            }
+            let labels = topo.vertex_labels.row(v);
+            let target = match (skeleton.kind(v), labels) {
+                (VertexKind::Wall, &[a, b]) => boundary
+                    .wall_target([a, b], x, max)
+                    .or_else(|| boundary.surface_target(x, max)),
+                (VertexKind::Junction, &[a, b, c]) => boundary.junction_target([a, b, c], x, max),
+                _ => None,
+            };
+            target.unwrap_or(x)
+        })
+        .collect();
+    apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated)
+}
+
+/// No vertex is fixed by the projection itself beyond the skeleton's corners.
+fn image_corner_flags_from(_topo: &crate::mesh::Topology, mesh: &TissueMesh) -> Vec<bool> {
+    vec![false; mesh.vertices.len()]
+}
+
+/// Local untangling: the vertices of intersecting pairs (and, as rounds go by, their
+/// neighbours) move towards the mean of their smoothing neighbours and their image
+/// target; every move guarded, so pairs are only ever resolved, never added.
+fn untangle(
+    mesh: &mut TissueMesh,
+    tolerated: &mut Vec<[u32; 2]>,
+    targets: Option<&dyn AttachTargets>,
+    options: &StemOptions,
+    progress: &Progress,
+) -> Result<UntangleReport> {
+    let start = Instant::now();
+    let mut report = UntangleReport {
+        crossings_before: tolerated.len(),
+        ..UntangleReport::default()
+    };
+    let topo = mesh.topology();
+    let skeleton = Skeleton::new(mesh, &topo, None);
+    let max = options.optimize.attach_max_distance;
+    for round in 0..options.untangle_rounds {
+        if tolerated.is_empty() {
+            break;
+        }
+        progress.report("stem untangle", round as f64 / options.untangle_rounds as f64)?;
+        // Vertices of the intersecting triangles, grown by one ring every 4 rounds.
+        let mut region: Vec<u32> = tolerated
+            .iter()
+            .flatten()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .collect();
+        region.sort_unstable();
+        region.dedup();
+        for _ in 0..round / 4 {
+            let grown: Vec<u32> = region
+                .iter()
+                .flat_map(|&v| topo.vertex_neighbors.row(v as usize).iter().copied())
+                .collect();
+            region.extend(grown);
+            region.sort_unstable();
+            region.dedup();
+        }
+        let mut proposed = mesh.vertices.clone();
+        for &v in &region {
+            let v = v as usize;
+            let nbrs: &[u32] = match skeleton.kind(v) {
+                VertexKind::Wall => topo.vertex_neighbors.row(v),
+                VertexKind::Junction => skeleton.line_neighbors.row(v),
+                VertexKind::Corner => continue,
+            };
+            if nbrs.is_empty() {
+                continue;
+            }
+            let x = mesh.vertices[v];
+            let mean = scale(
+                nbrs.iter().fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
+                1.0 / nbrs.len() as f64,
+            );
+            let labels = topo.vertex_labels.row(v);
+            let target = targets.and_then(|t| match labels {
+                &[a, b] => t.wall([a, b], x, max),
+                &[a, b, c] => t.junction([a, b, c], x, max),
+                _ => None,
+            });
+            let goal = match target {
+                Some(p) => scale(add(mean, p), 0.5),
+                None => mean,
+            };
+            proposed[v] = add(x, scale(sub(goal, x), 0.5));
+        }
+        apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated);
+        report.rounds += 1;
+    }
+    report.crossings_after = tolerated.len();
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}

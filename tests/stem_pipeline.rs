@@ -1,0 +1,158 @@
+//! STEM on the library's generated tissues: the result is a valid, embedded tissue mesh
+//! (invariants, 0 intersecting triangle pairs, every cell kept), better than DRACO-Star on
+//! the paper's estimators, the same at any thread count, and a cancelled run fails cleanly.
+
+mod draco_common;
+
+use draco_common::{Tissue, assert_mesh_valid};
+use dracostem::draco::pipeline::{DracoOptions, reconstruct};
+use dracostem::image::synth::{SynthParams, dome_tissue};
+use dracostem::mesh::TissueMesh;
+use dracostem::mesh::intersections::crossing_triangle_pairs;
+use dracostem::progress::Progress;
+use dracostem::quality::{Estimator, ImageReference, Quality, QualityOptions, compute_with_reference};
+use dracostem::stem::{StemImage, StemOptions, StemReport, enhance};
+
+fn synth_tissue(params: &SynthParams) -> Tissue {
+    Tissue::analysed(dome_tissue(params).unwrap().volume)
+}
+
+fn draco_mesh(tissue: &Tissue, untangle: bool) -> TissueMesh {
+    let mut options = DracoOptions::default();
+    options.dual.untangle = untangle;
+    reconstruct(tissue.input(), &options, &Progress::none())
+        .unwrap()
+        .mesh
+}
+
+fn stem(tissue: &Tissue, mesh: &TissueMesh, options: &StemOptions) -> (TissueMesh, StemReport) {
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    enhance(mesh, Some(image), options, &Progress::none()).unwrap()
+}
+
+fn quality(tissue: &Tissue, mesh: &TissueMesh) -> Quality {
+    let reference = ImageReference {
+        cells: &tissue.adjacency.cells,
+        corners: &tissue.adjacency.corners,
+    };
+    compute_with_reference(mesh, &tissue.volume, reference, &QualityOptions::default()).unwrap()
+}
+
+fn cells(mesh: &TissueMesh) -> Vec<u32> {
+    mesh.topology().cell_labels
+}
+
+fn ten(q: &Quality) -> Vec<(Estimator, f64)> {
+    Estimator::TEN
+        .iter()
+        .map(|&e| (e, q.get(e).unwrap_or(f64::NAN)))
+        .collect()
+}
+
+#[test]
+fn stem_gives_a_valid_embedded_mesh_that_beats_draco_star() {
+    let tissue = synth_tissue(&SynthParams::default());
+    let draco = draco_mesh(&tissue, true);
+    let (enhanced, report) = stem(&tissue, &draco, &StemOptions::default());
+    assert_mesh_valid(&enhanced);
+    assert_eq!(cells(&enhanced), cells(&draco), "every cell kept");
+    assert!(crossing_triangle_pairs(&enhanced).is_empty());
+    assert_eq!(report.crossing_triangle_pairs, 0);
+    let per_cell = enhanced.triangles.len() as f64 / cells(&enhanced).len() as f64;
+    assert!(
+        (100.0..=200.0).contains(&per_cell),
+        "{per_cell} triangles per cell (aim 150)"
+    );
+    let (before, after) = (quality(&tissue, &draco), quality(&tissue, &enhanced));
+    eprintln!("DRACO-Star {:?}", ten(&before));
+    eprintln!("DRACO-STEM {:?}", ten(&after));
+    eprintln!(
+        "mean {:.3} -> {:.3}, min {:.3} -> {:.3}",
+        before.mean, after.mean, before.min, after.min
+    );
+    assert!(after.mean > before.mean + 0.02, "mean {} -> {}", before.mean, after.mean);
+    assert!(after.min > before.min + 0.1, "min {} -> {}", before.min, after.min);
+    let accuracy = |q: &Quality| q.get(Estimator::ImageAccuracy).unwrap();
+    assert!(accuracy(&after) > accuracy(&before), "image accuracy");
+    let eccentricity = |q: &Quality| q.get(Estimator::TriangleEccentricity).unwrap();
+    assert!(eccentricity(&after) >= 0.85, "eccentricity {}", eccentricity(&after));
+}
+
+#[test]
+fn the_image_attachment_improves_image_accuracy() {
+    let tissue = synth_tissue(&SynthParams::default());
+    let draco = draco_mesh(&tissue, true);
+    let mut without = StemOptions::default();
+    without.optimize.weights.image = 0.0;
+    let (attached, _) = stem(&tissue, &draco, &StemOptions::default());
+    let (plain, _) = stem(&tissue, &draco, &without);
+    let accuracy = |m: &TissueMesh| quality(&tissue, m).get(Estimator::ImageAccuracy).unwrap();
+    let (a, p) = (accuracy(&attached), accuracy(&plain));
+    eprintln!("image accuracy with attachment {a:.4}, without {p:.4}");
+    assert!(a > p + 0.01, "with {a}, without {p}");
+}
+
+#[test]
+fn stem_removes_the_crossings_of_a_tangled_draco_mesh() {
+    let tissue = synth_tissue(&SynthParams::hard(1));
+    let tangled = draco_mesh(&tissue, false);
+    let before = crossing_triangle_pairs(&tangled).len();
+    assert!(before > 100, "{before} crossing pairs before STEM");
+    let (enhanced, report) = stem(&tissue, &tangled, &StemOptions::default());
+    assert_mesh_valid(&enhanced);
+    assert_eq!(report.untangle_input.crossings_before, before);
+    assert_eq!(crossing_triangle_pairs(&enhanced).len(), 0);
+    assert_eq!(cells(&enhanced), cells(&tangled));
+}
+
+#[test]
+fn stem_is_the_same_with_one_or_two_threads() {
+    let tissue = synth_tissue(&SynthParams {
+        seed: 3,
+        ..SynthParams::default()
+    });
+    let draco = draco_mesh(&tissue, true);
+    let with_threads = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| stem(&tissue, &draco, &StemOptions::default()).0)
+    };
+    let (one, two) = (with_threads(1), with_threads(2));
+    assert!(one.triangles.len() > draco.triangles.len());
+    assert_eq!(one, two);
+}
+
+#[test]
+fn a_cancelled_stem_fails_with_cancelled_and_no_mesh() {
+    let tissue = synth_tissue(&SynthParams::default());
+    let draco = draco_mesh(&tissue, true);
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    let stop = |step: &str, _: f64| step != "stem optimize";
+    let err = enhance(&draco, Some(image), &StemOptions::default(), &Progress::new(&stop))
+        .unwrap_err();
+    assert_eq!(err.kind, dracostem::ErrorKind::Cancelled);
+}
+
+#[test]
+fn an_invalid_mesh_is_refused_with_a_message_saying_where() {
+    let tissue = synth_tissue(&SynthParams::default());
+    let mut open = draco_mesh(&tissue, true);
+    open.triangles.pop();
+    open.triangle_cells.pop();
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    let err = enhance(&open, Some(image), &StemOptions::default(), &Progress::none()).unwrap_err();
+    assert_eq!(err.kind, dracostem::ErrorKind::InvalidArgument);
+    assert!(err.message.contains("valid tissue mesh"), "{}", err.message);
+    assert!(err.message.contains("cell"), "{}", err.message);
+}
