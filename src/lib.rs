@@ -28,5 +28,6 @@ pub mod mesh;
 pub mod progress;
 pub mod quality;
 pub mod rng;
+pub mod stem;
 
 pub use error::{Error, ErrorKind, Result};
