@@ -3,10 +3,14 @@
 //! the image (forces pulling the walls, junction lines and corners to the image's), and
 //! embedded (no two triangles intersect, every move checked with exact predicates).
 
+pub mod enhance;
+pub mod flip;
 pub mod forces;
 pub mod guard;
+pub mod image_target;
 pub mod optimize;
+pub mod remesh;
 pub mod skeleton;
-pub mod enhance;
+pub mod split;
 
 pub use enhance::{StemImage, StemOptions, StemReport, enhance};
