@@ -3,4 +3,7 @@
 //! the image (forces pulling the walls, junction lines and corners to the image's), and
 //! embedded (no two triangles intersect, every move checked with exact predicates).
 
+pub mod flip;
+pub mod remesh;
 pub mod skeleton;
+pub mod split;

@@ -70,7 +70,12 @@ impl Skeleton {
             .collect();
         let line = (0..n as u32)
             .filter(|&v| kinds[v as usize] == VertexKind::Junction)
-            .flat_map(|v| junction_neighbors.row(v as usize).iter().map(move |&w| (v, w)));
+            .flat_map(|v| {
+                junction_neighbors
+                    .row(v as usize)
+                    .iter()
+                    .map(move |&w| (v, w))
+            });
         let line_neighbors = Csr::from_pairs(n, line);
         Skeleton {
             kinds,

@@ -1,0 +1,151 @@
+//! Remeshes a tissue mesh (PLY) to the edge length that gives about 150 triangles per cell
+//! (`stem::remesh::target_edge_length`, each wall counted once) and prints the timings,
+//! triangles per cell, the intrinsic estimators this step affects (triangle eccentricity,
+//! vertex valence, triangle area deviation), the exact crossing pairs before and after,
+//! and the same for the 1→4 split and a flip pass; writes the remeshed mesh.
+//!
+//! `cargo run --release --example remesh_bench -- IN.ply [OUT.ply] [--per-cell N]
+//!  [--iterations N] [--threads N] [--length L]`
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use dracostem::mesh::TissueMesh;
+use dracostem::mesh::intersections::crossing_triangle_pairs;
+use dracostem::quality::{Estimator, QualityOptions, compute_intrinsic};
+use dracostem::stem::flip::{FlipEnergy, flip_edges};
+use dracostem::stem::remesh::{RemeshOptions, remesh, target_edge_length};
+use dracostem::stem::split::split_triangles;
+
+struct Args {
+    input: PathBuf,
+    output: Option<PathBuf>,
+    per_cell: f64,
+    iterations: usize,
+    threads: usize,
+    length: Option<f64>,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        input: PathBuf::new(),
+        output: None,
+        per_cell: 150.0,
+        iterations: 5,
+        threads: 2,
+        length: None,
+    };
+    let mut it = std::env::args().skip(1);
+    let mut positional = Vec::new();
+    while let Some(s) = it.next() {
+        let mut value = || it.next().expect("option value");
+        match s.as_str() {
+            "--per-cell" => a.per_cell = value().parse().expect("number"),
+            "--iterations" => a.iterations = value().parse().expect("number"),
+            "--threads" => a.threads = value().parse().expect("number"),
+            "--length" => a.length = Some(value().parse().expect("number")),
+            _ => positional.push(PathBuf::from(s)),
+        }
+    }
+    a.input = positional
+        .first()
+        .cloned()
+        .expect("usage: remesh_bench IN.ply [OUT.ply]");
+    a.output = positional.get(1).cloned();
+    a
+}
+
+fn line(name: &str, mesh: &TissueMesh) -> dracostem::Result<()> {
+    let q = compute_intrinsic(mesh, &QualityOptions::default())?;
+    let cells = q.cells.max(1) as f64;
+    let get = |e| q.get(e).unwrap_or(f64::NAN);
+    let t = Instant::now();
+    let crossings = crossing_triangle_pairs(mesh).len();
+    println!(
+        "{name:<10} triangles {:>7}  per cell {:>6.1} (each wall once; {:>6.1} per cell surface)  \
+         eccentricity {:.3}  valence {:.3}  area deviation {:.3}  crossings {crossings} ({:.2} s)",
+        mesh.triangles.len(),
+        mesh.triangles.len() as f64 / cells,
+        cell_surface_triangles(mesh) / cells,
+        get(Estimator::TriangleEccentricity),
+        get(Estimator::VertexValence),
+        get(Estimator::TriangleAreaDeviation),
+        t.elapsed().as_secs_f64(),
+    );
+    Ok(())
+}
+
+/// Triangles counted once per cell they bound (an inner wall triangle twice).
+fn cell_surface_triangles(mesh: &TissueMesh) -> f64 {
+    mesh.triangle_cells
+        .iter()
+        .map(|c| if c[1] == mesh.exterior { 1.0 } else { 2.0 })
+        .sum()
+}
+
+fn main() -> dracostem::Result<()> {
+    let a = args();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| run(&a))
+}
+
+fn run(a: &Args) -> dracostem::Result<()> {
+    let mesh = dracostem::io::read(&a.input)?;
+    let l = a
+        .length
+        .unwrap_or_else(|| target_edge_length(&mesh, a.per_cell));
+    println!(
+        "{}: {} cells, target edge length {l:.3} µm ({} triangles per cell), {} threads",
+        a.input.display(),
+        mesh.topology().cell_labels.len(),
+        a.per_cell,
+        a.threads
+    );
+    line("input", &mesh)?;
+
+    let t = Instant::now();
+    let split = split_triangles(&mesh);
+    let split_seconds = t.elapsed().as_secs_f64();
+    line("split 1→4", &split)?;
+    println!("           split: {split_seconds:.3} s");
+
+    let options = RemeshOptions {
+        iterations: a.iterations,
+        ..RemeshOptions::new(l)
+    };
+    let (out, report) = remesh(&mesh, &[], &options)?;
+    line("remeshed", &out)?;
+    println!(
+        "           remesh: {:.3} s (split {:.3}, collapse {:.3}, flip {:.3}, smooth {:.3}); \
+         {} splits, {} collapses, {} flips, {} moves; refused {} ({} crossing, {} fold, {} rule)",
+        report.seconds,
+        report.stage_seconds[0],
+        report.stage_seconds[1],
+        report.stage_seconds[2],
+        report.stage_seconds[3],
+        report.splits,
+        report.collapses,
+        report.flips,
+        report.smoothing_moves,
+        report.rejected,
+        report.rejected_crossing,
+        report.rejected_fold,
+        report.rejected_rule
+    );
+
+    let mut flipped = out.clone();
+    let f = flip_edges(&mut flipped, &[], &FlipEnergy::default(), 3);
+    line("+ flips", &flipped)?;
+    println!(
+        "           flip_edges: {:.3} s, {} flips in {} passes, refused {} crossing, {} shape, {} fold",
+        f.seconds, f.flips, f.passes, f.rejected_crossing, f.rejected_shape, f.rejected_fold
+    );
+    if let Some(path) = &a.output {
+        dracostem::io::write(&out, path, dracostem::io::Format::from_path(path)?)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,290 @@
+//! The spatial grid of the remeshing operations: triangle bounding boxes bucketed in
+//! uniform cells (for the local crossing checks), and the claims that make a batch of
+//! operations independent.
+//!
+//! - Every live triangle is registered in every cell its current bounding box overlaps.
+//!   A triangle that shrinks or moves keeps its old registrations (a query filters by the
+//!   current box), and a query reports each triangle once: in the cell of the lower corner
+//!   of the intersection of the query box and the triangle's box, which both overlap.
+//! - Claims ([`Grid::color`]): each candidate operation claims the cells of a box that
+//!   holds everything it reads or writes (its old and new triangles, the vertices whose
+//!   neighbourhood it uses); candidates taken in priority order get the lowest colour not
+//!   claimed in any of their cells. Operations of one colour have disjoint boxes, so they
+//!   can be checked in parallel against the same mesh and applied in any order: the new
+//!   triangles of one cannot meet the old or new ones of another.
+//! - Cells hold lists in a compact slot array; the dense cell → slot map is capped at
+//!   [`MAX_CELLS`] cells by enlarging the cell size.
+
+use crate::geometry::vec::Vec3;
+
+/// An axis-aligned box `[min, max]`.
+pub(crate) type Box3 = [Vec3; 2];
+
+/// The largest number of cells of the dense cell → slot map.
+pub(crate) const MAX_CELLS: usize = 1 << 23;
+
+/// "Not coloured in this round" (overflow).
+pub(crate) const NO_COLOR: u8 = u8::MAX;
+
+const NO_SLOT: u32 = u32::MAX;
+
+/// The grid (see the module documentation).
+#[derive(Debug, Clone)]
+pub(crate) struct Grid {
+    origin: Vec3,
+    inv_cell: f64,
+    dims: [usize; 3],
+    slot_of: Vec<u32>,
+    slots: Vec<Vec<u32>>,
+    claims: Vec<[u64; 2]>,
+    /// The current bounding box of every triangle registered so far.
+    pub boxes: Vec<Box3>,
+}
+
+impl Grid {
+    /// An empty grid over `bounds` with cells of about `cell` (enlarged to stay within
+    /// [`MAX_CELLS`]).
+    pub fn new(bounds: Box3, cell: f64) -> Grid {
+        let extent = [0, 1, 2].map(|a| (bounds[1][a] - bounds[0][a]).max(0.0));
+        let mut cell = cell.max(f64::MIN_POSITIVE);
+        let count = |c: f64| extent.map(|e| (e / c) as usize + 1);
+        while count(cell).iter().product::<usize>() > MAX_CELLS {
+            cell *= 1.25;
+        }
+        let dims = count(cell);
+        Grid {
+            origin: bounds[0],
+            inv_cell: 1.0 / cell,
+            dims,
+            slot_of: vec![NO_SLOT; dims.iter().product()],
+            slots: Vec::new(),
+            claims: Vec::new(),
+            boxes: Vec::new(),
+        }
+    }
+
+    fn index(&self, x: f64, a: usize) -> usize {
+        (((x - self.origin[a]) * self.inv_cell).max(0.0) as usize).min(self.dims[a] - 1)
+    }
+
+    fn range(&self, b: &Box3) -> [[usize; 3]; 2] {
+        [
+            [0, 1, 2].map(|a| self.index(b[0][a], a)),
+            [0, 1, 2].map(|a| self.index(b[1][a], a)),
+        ]
+    }
+
+    fn key(&self, c: [usize; 3]) -> usize {
+        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+    }
+
+    fn slot_mut(&mut self, key: usize) -> usize {
+        if self.slot_of[key] == NO_SLOT {
+            self.slot_of[key] = self.slots.len() as u32;
+            self.slots.push(Vec::new());
+            self.claims.push([0; 2]);
+        }
+        self.slot_of[key] as usize
+    }
+
+    /// Registers triangle `t` with box `b` (a new triangle, or a re-registration after
+    /// [`Grid::clear`]).
+    pub fn insert(&mut self, t: u32, b: Box3) {
+        if self.boxes.len() <= t as usize {
+            self.boxes.resize(t as usize + 1, [[0.0; 3]; 2]);
+        }
+        self.boxes[t as usize] = b;
+        let [lo, hi] = self.range(&b);
+        for_cells(lo, hi, None, |c| {
+            let s = self.slot_mut(self.key(c));
+            self.slots[s].push(t);
+        });
+    }
+
+    /// Gives triangle `t` its new box `b`: registered in the cells of `b` it was not in.
+    pub fn update(&mut self, t: u32, b: Box3) {
+        let old = self.range(&self.boxes[t as usize]);
+        self.boxes[t as usize] = b;
+        let [lo, hi] = self.range(&b);
+        for_cells(lo, hi, Some(old), |c| {
+            let s = self.slot_mut(self.key(c));
+            self.slots[s].push(t);
+        });
+    }
+
+    /// Forgets every registration (the boxes stay until re-inserted).
+    pub fn clear(&mut self) {
+        for s in &mut self.slots {
+            s.clear();
+        }
+    }
+
+    /// Appends to `out` every registered triangle whose current box overlaps `q`, once.
+    pub fn query(&self, q: &Box3, out: &mut Vec<u32>) {
+        let [lo, hi] = self.range(q);
+        for_cells(lo, hi, None, |c| {
+            let slot = self.slot_of[self.key(c)];
+            if slot == NO_SLOT {
+                return;
+            }
+            super::check::STATS[4].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            super::check::STATS[5].fetch_add(
+                self.slots[slot as usize].len(),
+                std::sync::atomic::Ordering::Relaxed,
+            );
+            for &t in &self.slots[slot as usize] {
+                let b = &self.boxes[t as usize];
+                if !overlap(b, q) {
+                    continue;
+                }
+                let corner = [0, 1, 2].map(|a| self.index(b[0][a].max(q[0][a]), a));
+                if corner == c {
+                    out.push(t);
+                }
+            }
+        });
+    }
+
+    /// Colours candidate boxes in order (see the module documentation): the colour of
+    /// each, or [`NO_COLOR`] for a missing box or when all 128 colours (two 64-bit masks per cell) are taken. Returns the
+    /// colours and the number of colours used.
+    pub fn color(&mut self, boxes: &[Option<Box3>]) -> (Vec<u8>, usize) {
+        let mut touched: Vec<u32> = Vec::new();
+        let mut colors = Vec::with_capacity(boxes.len());
+        let mut used = 0;
+        for b in boxes {
+            let Some(b) = b else {
+                colors.push(NO_COLOR);
+                continue;
+            };
+            let [lo, hi] = self.range(b);
+            let mut taken = [0u64; 2];
+            for_cells(lo, hi, None, |c| {
+                let slot = self.slot_of[self.key(c)];
+                if slot != NO_SLOT {
+                    let m = self.claims[slot as usize];
+                    taken = [taken[0] | m[0], taken[1] | m[1]];
+                }
+            });
+            let color = if taken[0] != u64::MAX {
+                (!taken[0]).trailing_zeros() as usize
+            } else if taken[1] != u64::MAX {
+                64 + (!taken[1]).trailing_zeros() as usize
+            } else {
+                colors.push(NO_COLOR);
+                continue;
+            };
+            for_cells(lo, hi, None, |c| {
+                let s = self.slot_mut(self.key(c));
+                if self.claims[s] == [0; 2] {
+                    touched.push(s as u32);
+                }
+                self.claims[s][color / 64] |= 1 << (color % 64);
+            });
+            colors.push(color as u8);
+            used = used.max(color + 1);
+        }
+        for s in touched {
+            self.claims[s as usize] = [0; 2];
+        }
+        (colors, used)
+    }
+}
+
+/// Calls `f` on every cell of `[lo, hi]` not in `skip`.
+fn for_cells(
+    lo: [usize; 3],
+    hi: [usize; 3],
+    skip: Option<[[usize; 3]; 2]>,
+    mut f: impl FnMut([usize; 3]),
+) {
+    for k in lo[2]..=hi[2] {
+        for j in lo[1]..=hi[1] {
+            for i in lo[0]..=hi[0] {
+                let c = [i, j, k];
+                if let Some([slo, shi]) = skip {
+                    if (0..3).all(|a| slo[a] <= c[a] && c[a] <= shi[a]) {
+                        continue;
+                    }
+                }
+                f(c);
+            }
+        }
+    }
+}
+
+/// Whether two closed boxes intersect.
+pub(crate) fn overlap(a: &Box3, b: &Box3) -> bool {
+    (0..3).all(|k| a[0][k] <= b[1][k] && b[0][k] <= a[1][k])
+}
+
+/// Whether box `inner` lies in box `outer`.
+pub(crate) fn contains(outer: &Box3, inner: &Box3) -> bool {
+    (0..3).all(|k| outer[0][k] <= inner[0][k] && inner[1][k] <= outer[1][k])
+}
+
+/// The bounding box of `points` (an empty box for none).
+pub(crate) fn bounding_box(points: impl IntoIterator<Item = Vec3>) -> Box3 {
+    let mut b = [[f64::INFINITY; 3], [f64::NEG_INFINITY; 3]];
+    for p in points {
+        for a in 0..3 {
+            b[0][a] = b[0][a].min(p[a]);
+            b[1][a] = b[1][a].max(p[a]);
+        }
+    }
+    b
+}
+
+/// The smallest box holding `a` and `b`.
+pub(crate) fn union(a: &Box3, b: &Box3) -> Box3 {
+    [
+        [0, 1, 2].map(|k| a[0][k].min(b[0][k])),
+        [0, 1, 2].map(|k| a[1][k].max(b[1][k])),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn queries_report_each_overlapping_triangle_once() {
+        let mut g = Grid::new([[0.0; 3], [10.0; 3]], 1.0);
+        g.insert(0, [[0.5; 3], [3.5; 3]]);
+        g.insert(1, [[6.0; 3], [7.0; 3]]);
+        let mut out = Vec::new();
+        g.query(&[[1.0; 3], [6.5; 3]], &mut out);
+        out.sort_unstable();
+        assert_eq!(out, vec![0, 1]);
+        out.clear();
+        g.query(&[[4.0; 3], [5.0; 3]], &mut out);
+        assert!(out.is_empty());
+        // Moving triangle 0 away: found at its new place only, once.
+        g.update(0, [[8.0; 3], [9.5; 3]]);
+        out.clear();
+        g.query(&[[0.0; 3], [10.0; 3]], &mut out);
+        out.sort_unstable();
+        assert_eq!(out, vec![0, 1]);
+        out.clear();
+        g.query(&[[0.0; 3], [2.0; 3]], &mut out);
+        assert!(out.is_empty());
+    }
+
+    #[test]
+    fn colours_separate_overlapping_claims() {
+        let mut g = Grid::new([[0.0; 3], [10.0; 3]], 1.0);
+        let boxes = vec![
+            Some([[0.0; 3], [1.5; 3]]),
+            Some([[1.2; 3], [2.0; 3]]),
+            Some([[5.0; 3], [6.0; 3]]),
+            None,
+            Some([[0.1; 3], [0.2; 3]]),
+        ];
+        let (colors, used) = g.color(&boxes);
+        assert_eq!(colors, vec![0, 1, 0, NO_COLOR, 1]);
+        assert_eq!(used, 2);
+        // The claims are reset after each round.
+        let (colors, _) = g.color(&boxes[1..2]);
+        assert_eq!(colors, vec![0]);
+    }
+}
