@@ -63,6 +63,9 @@ pub fn triangles_cross(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
 /// indices are shared vertices) and positions; see the module documentation for what
 /// counts.
 pub fn triangles_intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
+    if one_side(t, u, &tv, &uv) || one_side(u, t, &uv, &tv) {
+        return false;
+    }
     let shared = tv.iter().filter(|v| uv.contains(v)).count();
     match shared {
         0 => triangles_cross(t, u) || coplanar_overlap(t, u),
@@ -84,6 +87,37 @@ pub fn triangles_intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3
         }
         _ => true,
     }
+}
+
+/// A floating-point certificate that the two triangles do not intersect: the vertices of
+/// `u` that are not vertices of `t` lie strictly on one side of the plane of `t`, by a
+/// margin far above the rounding error of the computation (relative 1e-10, where the
+/// error is below 1e-14), so that `u` meets that plane at most in shared vertices.
+/// `false` means "not certain", never "intersecting": the exact tests decide then.
+fn one_side(t: [Vec3; 3], u: [Vec3; 3], tv: &[u32; 3], uv: &[u32; 3]) -> bool {
+    let e1 = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
+    let e2 = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
+    let n = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    let l1 = e1[0].abs() + e1[1].abs() + e1[2].abs();
+    let l2 = e2[0].abs() + e2[1].abs() + e2[2].abs();
+    let mut side = 0.0f64;
+    for k in 0..3 {
+        if tv.contains(&uv[k]) {
+            continue;
+        }
+        let d = [u[k][0] - t[0][0], u[k][1] - t[0][1], u[k][2] - t[0][2]];
+        let h = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
+        let bound = 1e-10 * l1 * l2 * (d[0].abs() + d[1].abs() + d[2].abs());
+        if !(h.abs() > bound) || (side != 0.0 && (h > 0.0) != (side > 0.0)) {
+            return false;
+        }
+        side = h;
+    }
+    side != 0.0
 }
 
 /// Whether `u` lies in the plane of `t` (exactly) and their interiors overlap: an edge of
@@ -176,6 +210,12 @@ impl Grid {
         (((x - self.origin[a]) / self.cell).max(0.0) as usize).min(self.dims[a] - 1)
     }
 
+    /// The key of the grid cell holding point `p` (clamped to the grid).
+    fn key_of(&self, p: Vec3) -> u64 {
+        let [i, j, k] = [0, 1, 2].map(|a| self.index(p[a], a));
+        (i + self.dims[0] * (j + self.dims[1] * k)) as u64
+    }
+
     /// Keys of the grid cells overlapped by the box `[lo, hi]`.
     fn cells_of(&self, [lo, hi]: [Vec3; 2]) -> impl Iterator<Item = u64> + '_ {
         let range = |a: usize| self.index(lo[a], a)..=self.index(hi[a], a);
@@ -231,19 +271,40 @@ impl TriangleIndex {
             .flat_map_iter(|t| grid.cells_of(boxes[t as usize]).map(move |k| (k, t)))
             .collect();
         keyed.par_sort_unstable();
+        if std::env::var_os("DRACOSTEM_DEBUG_GRID").is_some() {
+            let max = keyed.chunk_by(|x, y| x.0 == y.0).map(|b| b.len()).max().unwrap_or(0);
+            let buckets = keyed.chunk_by(|x, y| x.0 == y.0).count();
+            eprintln!(
+                "grid: cell {:.3}, dims {:?}, {} entries in {} buckets, largest {}",
+                grid.cell,
+                grid.dims,
+                keyed.len(),
+                buckets,
+                max
+            );
+        }
         Some(TriangleIndex { grid, boxes, keyed })
     }
 
     /// Whether triangles `t` and `u` of `mesh` (at its current positions, within the
-    /// indexed boxes) intersect.
-    fn pair_intersects(&self, mesh: &TissueMesh, t: u32, u: u32) -> bool {
-        boxes_overlap(self.boxes[t as usize], self.boxes[u as usize])
-            && triangles_intersect(
-                mesh.triangles[t as usize],
-                mesh.triangle_points(t as usize),
-                mesh.triangles[u as usize],
-                mesh.triangle_points(u as usize),
-            )
+    /// indexed boxes) intersect, tested only in the grid cell `key` holding the low corner
+    /// of the intersection of their boxes, so that a pair met in several cells is decided
+    /// once.
+    fn pair_intersects(&self, mesh: &TissueMesh, key: u64, t: u32, u: u32) -> bool {
+        let (a, b) = (self.boxes[t as usize], self.boxes[u as usize]);
+        if !boxes_overlap(a, b) {
+            return false;
+        }
+        let corner = [0, 1, 2].map(|k| a[0][k].max(b[0][k]));
+        if self.grid.key_of(corner) != key {
+            return false;
+        }
+        triangles_intersect(
+            mesh.triangles[t as usize],
+            mesh.triangle_points(t as usize),
+            mesh.triangles[u as usize],
+            mesh.triangle_points(u as usize),
+        )
     }
 
     /// The triangles in grid cell `key`.
@@ -265,9 +326,9 @@ impl TriangleIndex {
             .par_iter()
             .flat_map_iter(|bucket| {
                 let mut found = Vec::new();
-                for (i, &(_, t)) in bucket.iter().enumerate() {
+                for (i, &(key, t)) in bucket.iter().enumerate() {
                     for &(_, u) in &bucket[i + 1..] {
-                        if self.pair_intersects(mesh, t, u) {
+                        if self.pair_intersects(mesh, key, t, u) {
                             found.push([t.min(u), t.max(u)]);
                         }
                     }
@@ -289,7 +350,7 @@ impl TriangleIndex {
                 let mut found = Vec::new();
                 for key in self.grid.cells_of(self.boxes[t as usize]) {
                     for &(_, u) in self.bucket(key) {
-                        if u != t && self.pair_intersects(mesh, t, u) {
+                        if u != t && self.pair_intersects(mesh, key, t, u) {
                             found.push([t.min(u), t.max(u)]);
                         }
                     }

@@ -243,7 +243,7 @@ pub fn enhance(
             progress.report("stem attach", 0.0)?;
             let t = Instant::now();
             let b = ImageBoundary::build(img.volume, &BoundaryOptions::default());
-            report.attach = (b.stats().faces, t.elapsed().as_secs_f64());
+            report.attach = (b.stats().faces as usize, t.elapsed().as_secs_f64());
             Some(b)
         }
         None => None,
@@ -264,9 +264,8 @@ pub fn enhance(
         progress.report("stem remesh", 0.0)?;
         let fixed = image_corner_flags(&work, image);
         let remesh_options = RemeshOptions {
-            target_edge_length: report.edge_length,
             iterations: options.remesh_iterations,
-            ..RemeshOptions::default()
+            ..RemeshOptions::new(report.edge_length)
         };
         let (remeshed, r) = remesh(&work, &fixed, &remesh_options)?;
         work = remeshed;

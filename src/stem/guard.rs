@@ -65,14 +65,29 @@ pub fn apply_moves(
     if moved.is_empty() {
         return stats;
     }
+    let debug = std::env::var_os("DRACOSTEM_DEBUG_GUARD").is_some();
+    let t0 = std::time::Instant::now();
     let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
         return stats;
     };
+    if debug {
+        eprintln!("guard: index {:.4} s", t0.elapsed().as_secs_f64());
+    }
     mesh.vertices.copy_from_slice(proposed);
     let mut halvings = vec![0u8; old.len()];
     let mut check = triangles_of(vertex_triangles, &moved);
     loop {
+        let t1 = std::time::Instant::now();
         let found = index.crossings_involving(mesh, &check);
+        if debug {
+            eprintln!(
+                "guard: round {} checks {} triangles, {} pairs, {:.4} s",
+                stats.rounds,
+                check.len(),
+                found.len(),
+                t1.elapsed().as_secs_f64()
+            );
+        }
         let new: Vec<[u32; 2]> = found
             .into_iter()
             .filter(|p| tolerated.binary_search(p).is_err())

@@ -71,6 +71,8 @@ pub struct OptimizeReport {
     pub last_mean_step: f64,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// Seconds spent computing forces, in the embedding guard, and flipping.
+    pub stage_seconds: [f64; 3],
 }
 
 /// Flips between passes: called with the mesh after each pass, returns the number of
@@ -117,6 +119,7 @@ pub fn optimize(
             ((pass + 1) as f64 / options.iterations as f64).min(1.0)
         };
         weights.regularization *= ramp;
+        let t = Instant::now();
         let forces = {
             let field = ForceField::new(mesh, &topo, &skeleton);
             let taubin = field.taubin(options.taubin_sigma);
@@ -138,6 +141,8 @@ pub fn optimize(
             let s = (pass + 1) as f64 / k;
             proposed[v as usize] = add(scale(x0, 1.0 - s), scale(xi, s));
         }
+        report.stage_seconds[0] += t.elapsed().as_secs_f64();
+        let t = Instant::now();
         let before = mesh.vertices.clone();
         report.guard.add(apply_moves(
             mesh,
@@ -145,6 +150,8 @@ pub fn optimize(
             &proposed,
             tolerated,
         ));
+        report.stage_seconds[1] += t.elapsed().as_secs_f64();
+        let t = Instant::now();
         report.last_mean_step = before
             .iter()
             .zip(&mesh.vertices)
@@ -168,6 +175,7 @@ pub fn optimize(
                 *tolerated = crossings_involving(mesh, &around);
             }
         }
+        report.stage_seconds[2] += t.elapsed().as_secs_f64();
         report.passes += 1;
     }
     progress.report("stem optimize", 1.0)?;

@@ -127,11 +127,6 @@ impl Grid {
             if slot == NO_SLOT {
                 return;
             }
-            super::check::STATS[4].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            super::check::STATS[5].fetch_add(
-                self.slots[slot as usize].len(),
-                std::sync::atomic::Ordering::Relaxed,
-            );
             for &t in &self.slots[slot as usize] {
                 let b = &self.boxes[t as usize];
                 if !overlap(b, q) {

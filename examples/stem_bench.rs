@@ -1,0 +1,136 @@
+//! STEM figures on one image: DRACO-Star, then STEM with the default options (and the
+//! variants asked for), printing the time of every stage, the triangles per cell, the
+//! intersecting pairs and the ten estimators with their mean and min.
+//!
+//!     cargo run --release --example stem_bench -- IMAGE [key=value ...]
+//!
+//! Keys are the C API's `stem_*` option keys without the prefix, e.g. `weight_image=0`,
+//! `iterations=10`, `edge_length=1.5`; several runs are separated by `--`.
+
+use dracostem::analysis::{AnalysisOptions, analyze};
+use dracostem::draco::pipeline::{DracoInput, DracoOptions, reconstruct};
+use dracostem::image::{LoadOptions, load};
+use dracostem::mesh::TissueMesh;
+use dracostem::mesh::intersections::crossing_triangle_pairs;
+use dracostem::progress::Progress;
+use dracostem::quality::{Estimator, ImageReference, QualityOptions, compute_with_reference};
+use dracostem::stem::{StemImage, StemOptions, enhance};
+use std::time::Instant;
+
+fn set(options: &mut StemOptions, key: &str, value: &str) {
+    let f = || value.parse::<f64>().expect("a number");
+    let n = || value.parse::<usize>().expect("a count");
+    let w = &mut options.optimize.weights;
+    match key {
+        "edge_length" => options.edge_length = Some(f()),
+        "triangles_per_cell" => options.triangles_per_cell = f(),
+        "split" => options.split = value == "true",
+        "remesh_iterations" => options.remesh_iterations = n(),
+        "project_surface" => options.project_surface = value == "true",
+        "iterations" => options.optimize.iterations = n(),
+        "sigma" => options.optimize.sigma = f(),
+        "attach_max_distance" => options.optimize.attach_max_distance = f(),
+        "weight_taubin" => w.taubin = f(),
+        "weight_laplacian" => w.laplacian = f(),
+        "weight_planarization" => w.planarization = f(),
+        "weight_epidermis_planarization" => w.epidermis_planarization = f(),
+        "weight_convexity" => w.convexity = f(),
+        "weight_regularization" => w.regularization = f(),
+        "weight_image" => w.image = f(),
+        "flip_passes" => options.flip_passes = n(),
+        "smoothing_iterations" => options.smoothing_iterations = n(),
+        "untangle_rounds" => options.untangle_rounds = n(),
+        _ => panic!("unknown key {key}"),
+    }
+}
+
+fn scores(
+    label: &str,
+    mesh: &TissueMesh,
+    volume: &dracostem::image::LabelVolume,
+    reference: ImageReference,
+) {
+    let q = compute_with_reference(mesh, volume, reference, &QualityOptions::default()).unwrap();
+    let cells = mesh.topology().cell_labels.len();
+    print!("{label:>12} |");
+    for e in Estimator::TEN {
+        print!(" {:.3}", q.get(e).unwrap_or(f64::NAN));
+    }
+    println!(
+        " | mean {:.3} min {:.3} | vol.err {:.3} 4-adj {:.3} | {} cells, {:.1} tri/cell, {} crossings",
+        q.mean,
+        q.min,
+        q.get(Estimator::CellVolumeError).unwrap_or(f64::NAN),
+        q.get(Estimator::Cell4Adjacency).unwrap_or(f64::NAN),
+        cells,
+        mesh.triangles.len() as f64 / cells.max(1) as f64,
+        crossing_triangle_pairs(mesh).len()
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let path = args.first().expect("usage: stem_bench IMAGE [key=value ...] [-- ...]");
+    let t = Instant::now();
+    let volume = load(path, &LoadOptions::default()).unwrap();
+    let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
+    println!("load + analysis {:.2} s", t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    let draco = reconstruct(
+        DracoInput::new(&volume, &adjacency),
+        &DracoOptions::default(),
+        &Progress::none(),
+    )
+    .unwrap()
+    .mesh;
+    println!("DRACO-Star {:.2} s", t.elapsed().as_secs_f64());
+    let reference = ImageReference {
+        cells: &adjacency.cells,
+        corners: &adjacency.corners,
+    };
+    print!("{:>12} |", "estimators");
+    for e in Estimator::TEN {
+        print!(" {}", &e.key()[..5]);
+    }
+    println!();
+    scores("DRACO-Star", &draco, &volume, reference);
+    let runs: Vec<&[String]> = args[1..].split(|a| a == "--").collect();
+    for run in runs {
+        let mut options = StemOptions::default();
+        for kv in run {
+            let (k, v) = kv.split_once('=').expect("key=value");
+            set(&mut options, k, v);
+        }
+        let image = StemImage {
+            volume: &volume,
+            corners: &adjacency.corners,
+        };
+        let (mesh, r) = enhance(&draco, Some(image), &options, &Progress::none()).unwrap();
+        println!(
+            "STEM {:?}: L {:.3} µm | untangle {:.3}+{:.3} s ({} -> {}), split {:.3} s, remesh {:.3} s ({} splits, {} collapses, {} flips), attach {:.3} s ({} samples), project {:.3} s, optimize {:.3} s (forces/guard/flips {:.2?}; {} passes, {} rounds, {} shortened, {} undone, {} flips), total {:.3} s",
+            run,
+            r.edge_length,
+            r.untangle_input.seconds,
+            r.untangle.seconds,
+            r.untangle_input.crossings_before,
+            r.crossing_triangle_pairs,
+            r.split.1,
+            r.remesh.seconds,
+            r.remesh.splits,
+            r.remesh.collapses,
+            r.remesh.flips,
+            r.attach.1,
+            r.attach.0,
+            r.project.1,
+            r.optimize.seconds,
+            r.optimize.stage_seconds,
+            r.optimize.passes,
+            r.optimize.guard.rounds,
+            r.optimize.guard.shortened,
+            r.optimize.guard.rejected,
+            r.optimize.flips,
+            r.seconds
+        );
+        scores("DRACO-STEM", &mesh, &volume, reference);
+    }
+}
