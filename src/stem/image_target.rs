@@ -236,10 +236,10 @@ impl BinGrid {
 struct Group {
     start: usize,
     end: usize,
-    /// Start of the group's row table in [`ImageBoundary::rows`], or [`NO_ROWS`] (rows
-    /// are then found by binary search): for each row (by, bz) of the bounding box, z
-    /// major, the index (from `start`) of its first bin, then the bin count.
-    rows: usize,
+    /// Start of the group's dense table in [`ImageBoundary::cells`], or [`NO_CELLS`]
+    /// (bins are then found by binary search): for each bin position of the bounding box
+    /// (x fastest), 0 when empty, else 1 + the bin's index from `start`.
+    cells: usize,
     lo: [u64; 3],
     hi: [u64; 3],
 }
@@ -249,15 +249,20 @@ impl Default for Group {
         Group {
             start: 0,
             end: 0,
-            rows: NO_ROWS,
+            cells: NO_CELLS,
             lo: [0; 3],
             hi: [0; 3],
         }
     }
 }
 
-/// [`Group::rows`] of a group without a row table.
-const NO_ROWS: usize = usize::MAX;
+/// [`Group::cells`] of a group without a dense table.
+const NO_CELLS: usize = usize::MAX;
+/// A group gets a dense table when its bounding box has at most this many positions per
+/// bin, plus [`DENSE_EXTRA`].
+const DENSE_FACTOR: u64 = 12;
+/// See [`DENSE_FACTOR`].
+const DENSE_EXTRA: u64 = 64;
 
 /// A non-empty bin: its key and the index of its first sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -316,8 +321,8 @@ pub struct ImageBoundary {
     /// The bins, group after group, sorted by key within a group, then a sentinel whose
     /// start is the number of samples.
     bins: Vec<Bin>,
-    /// Row tables of the groups that have one (see [`Group::rows`]).
-    rows: Vec<u32>,
+    /// Dense bin tables of the groups that have one (see [`Group::cells`]).
+    cells: Vec<u32>,
     /// Packed in-bin offsets of the samples, bin after bin.
     samples: Vec<u16>,
     pair_keys: Vec<u64>,
@@ -341,7 +346,7 @@ impl PartialEq for ImageBoundary {
             && self.fit_iterations == other.fit_iterations
             && self.background == other.background
             && self.bins == other.bins
-            && self.rows == other.rows
+            && self.cells == other.cells
             && self.samples == other.samples
             && self.pair_keys == other.pair_keys
             && self.pair_groups == other.pair_groups
@@ -432,7 +437,7 @@ impl ImageBoundary {
             bins: self.bins.len() - 1,
             build_seconds: self.build_seconds,
             bytes: bytes(&self.bins)
-                + bytes(&self.rows)
+                + bytes(&self.cells)
                 + bytes(&self.samples)
                 + bytes(&self.pair_keys)
                 + bytes(&self.pair_groups)
@@ -528,7 +533,7 @@ impl ImageBoundary {
             fit_iterations: options.fit_iterations.max(1),
             background: volume.background(),
             bins: vec![Bin::default()],
-            rows: Vec::new(),
+            cells: Vec::new(),
             samples: Vec::new(),
             pair_keys: Vec::new(),
             pair_groups: Vec::new(),
@@ -611,7 +616,8 @@ impl ImageBoundary {
 
     /// The bin of coordinate `x` along `axis`, clamped to `lo..=hi`.
     fn bin_of(&self, axis: usize, x: f64, lo: u64, hi: u64) -> u64 {
-        let t = ((x / self.half[axis] + 0.5) / (1u64 << self.grid.shift) as f64).floor();
+        // Truncation is the floor for the positive values kept.
+        let t = (x / self.half[axis] + 0.5) / (1u64 << self.grid.shift) as f64;
         let b = if t > 0.0 { t as u64 } else { 0 };
         b.max(lo).min(hi)
     }
@@ -634,42 +640,23 @@ impl ImageBoundary {
         let h = self.half32;
         let (s0, s1) = (self.bins[t].start as usize, self.bins[t + 1].start as usize);
         let samples = &self.samples[s0..s1];
-        // Per-lane minimum and its index (the first one on ties), then the lanes' minimum.
-        let mut bd = [f32::INFINITY; NEAREST_LANES];
-        let mut bi = [0u32; NEAREST_LANES];
-        let mut lanes = |chunk: &[i32; NEAREST_LANES], i0: u32, valid: usize| {
-            for l in 0..NEAREST_LANES {
-                let s = chunk[l];
+        // Blocks of squared distances (a vectorizable loop), then their first minimum.
+        let mut best_d = f32::INFINITY;
+        let mut best_i = usize::MAX;
+        for (k, block) in samples.chunks(SCAN_BLOCK).enumerate() {
+            let mut d = [f32::INFINITY; SCAN_BLOCK];
+            for (dl, &s) in d.iter_mut().zip(block) {
+                let s = s as i32;
                 let qx = ((s & 15) as f32 - rel[0]) * h[0];
                 let qy = (((s >> 4) & 15) as f32 - rel[1]) * h[1];
                 let qz = (((s >> 8) & 15) as f32 - rel[2]) * h[2];
-                let d = qx * qx + qy * qy + qz * qz;
-                let better = d < bd[l] && l < valid;
-                bd[l] = if better { d } else { bd[l] };
-                bi[l] = if better { i0 + l as u32 } else { bi[l] };
+                *dl = qx * qx + qy * qy + qz * qz;
             }
-        };
-        let mut chunks = samples.chunks_exact(NEAREST_LANES);
-        let mut i0 = 0u32;
-        for chunk in &mut chunks {
-            let chunk: &[u16; NEAREST_LANES] = chunk.try_into().unwrap_or(&[0; NEAREST_LANES]);
-            lanes(&chunk.map(|s| s as i32), i0, NEAREST_LANES);
-            i0 += NEAREST_LANES as u32;
-        }
-        let rest = chunks.remainder();
-        if !rest.is_empty() {
-            let mut chunk = [0i32; NEAREST_LANES];
-            for (c, &s) in chunk.iter_mut().zip(rest) {
-                *c = s as i32;
-            }
-            lanes(&chunk, i0, rest.len());
-        }
-        let mut best_d = f32::INFINITY;
-        let mut best_i = usize::MAX;
-        for l in 0..NEAREST_LANES {
-            if bd[l] < best_d || (bd[l] == best_d && (bi[l] as usize) < best_i) {
-                best_d = bd[l];
-                best_i = bi[l] as usize;
+            for (i, &v) in d.iter().enumerate() {
+                if v < best_d {
+                    best_d = v;
+                    best_i = k * SCAN_BLOCK + i;
+                }
             }
         }
         if let Some(&sl) = samples.get(best_i) {
@@ -680,31 +667,32 @@ impl ImageBoundary {
     }
 
     /// Calls `f(bin index, bx)` for the bins of `g` in row (by, bz) (inside the group's
-    /// bounding box) with bx in `x0..=x1`.
+    /// bounding box) with bx in `x0..=x1` (also inside).
     #[inline]
     fn for_row(&self, g: &Group, by: u64, bz: u64, x0: u64, x1: u64, mut f: impl FnMut(usize, u64)) {
+        if g.cells != NO_CELLS {
+            let nx = g.hi[0] - g.lo[0] + 1;
+            let ny = g.hi[1] - g.lo[1] + 1;
+            let row = g.cells + (((bz - g.lo[2]) * ny + (by - g.lo[1])) * nx) as usize;
+            let cells = &self.cells[row + (x0 - g.lo[0]) as usize..=row + (x1 - g.lo[0]) as usize];
+            for (bx, &c) in (x0..).zip(cells) {
+                if c != 0 {
+                    f(g.start + c as usize - 1, bx);
+                }
+            }
+            return;
+        }
         let k0 = self.grid.key([x0, by, bz]);
         let k1 = self.grid.key([x1, by, bz]);
-        let (mut t, end) = if g.rows != NO_ROWS {
-            let ny = g.hi[1] - g.lo[1] + 1;
-            let r = g.rows + ((bz - g.lo[2]) * ny + (by - g.lo[1])) as usize;
-            (
-                g.start + self.rows[r] as usize,
-                g.start + self.rows[r + 1] as usize,
-            )
-        } else {
-            let bins = &self.bins[g.start..g.end];
-            (g.start + bins.partition_point(|b| b.key < k0), g.end)
-        };
+        let bins = &self.bins[g.start..g.end];
+        let mut t = g.start + bins.partition_point(|b| b.key < k0);
         let mask = low_mask(self.grid.bits[0]);
-        while t < end {
+        while t < g.end {
             let key = self.bins[t].key;
             if key > k1 {
                 break;
             }
-            if key >= k0 {
-                f(t, key & mask);
-            }
+            f(t, key & mask);
             t += 1;
         }
     }
@@ -870,12 +858,47 @@ impl ImageBoundary {
     fn moments(&self, g: &Group, ch: [f64; 3]) -> Moments {
         let r = self.radius;
         let s: [f64; 3] = std::array::from_fn(|a| ch[a] * self.half[a]);
-        let mut lanes = MomentLanes::default();
         let inv_r2 = (1.0 / (r * r)) as f32;
+        let h = self.half32;
+        // The bins first, then one accumulation loop whose sums stay in registers.
+        let mut bins = [(0usize, [0u64; 3]); MOMENT_BINS];
+        let mut n = 0;
+        let mut acc = MomentLanes::default();
+        let flush = |bins: &[(usize, [u64; 3])], acc: &mut MomentLanes| {
+            let mut local = *acc;
+            for &(t, b) in bins {
+                let base = b.map(|v| v << self.grid.shift);
+                // Exact for an integer centre (a sample): same-plane offsets are exactly 0.
+                let rel: [f32; 3] = std::array::from_fn(|a| (ch[a] - base[a] as f64) as f32);
+                let (s0, s1) = (self.bins[t].start as usize, self.bins[t + 1].start as usize);
+                let samples = &self.samples[s0..s1];
+                let mut chunks = samples.chunks_exact(MOMENT_LANES);
+                for chunk in &mut chunks {
+                    let chunk: &[u16; MOMENT_LANES] =
+                        chunk.try_into().unwrap_or(&[0; MOMENT_LANES]);
+                    local.add(&chunk.map(|s| s as i32), rel, h, inv_r2, MOMENT_LANES);
+                }
+                let rest = chunks.remainder();
+                if !rest.is_empty() {
+                    let mut chunk = [0i32; MOMENT_LANES];
+                    for (c, &s) in chunk.iter_mut().zip(rest) {
+                        *c = s as i32;
+                    }
+                    local.add(&chunk, rel, h, inv_r2, rest.len());
+                }
+            }
+            *acc = local;
+        };
         self.for_bins_near(g, s, r, |t, b| {
-            self.accumulate_bin(t, b, ch, inv_r2, &mut lanes);
+            if n == MOMENT_BINS {
+                flush(&bins, &mut acc);
+                n = 0;
+            }
+            bins[n] = (t, b);
+            n += 1;
         });
-        lanes.sum()
+        flush(&bins[..n], &mut acc);
+        acc.sum()
     }
 
     /// Range of (p − c)·u over the samples p of `g` within the smoothing radius of `s`.
@@ -891,33 +914,6 @@ impl ImageBoundary {
             });
         });
         range
-    }
-
-    /// Adds the weighted samples of bin `t` (coordinates `b`) around the centre `ch`.
-    #[inline]
-    fn accumulate_bin(&self, t: usize, b: [u64; 3], ch: [f64; 3], inv_r2: f32, acc: &mut MomentLanes) {
-        let base = b.map(|v| v << self.grid.shift);
-        // Exact for an integer centre (a sample): same-plane offsets are exactly 0.
-        let rel: [f32; 3] = std::array::from_fn(|a| (ch[a] - base[a] as f64) as f32);
-        let h = self.half32;
-        let (s0, s1) = (self.bins[t].start as usize, self.bins[t + 1].start as usize);
-        let samples = &self.samples[s0..s1];
-        // Local sums (kept in registers), added to `acc` once.
-        let mut local = MomentLanes::default();
-        let mut chunks = samples.chunks_exact(MOMENT_LANES);
-        for chunk in &mut chunks {
-            let chunk: &[u16; MOMENT_LANES] = chunk.try_into().unwrap_or(&[0; MOMENT_LANES]);
-            local.add(&chunk.map(|s| s as i32), rel, h, inv_r2, MOMENT_LANES);
-        }
-        let rest = chunks.remainder();
-        if !rest.is_empty() {
-            let mut chunk = [0i32; MOMENT_LANES];
-            for (c, &s) in chunk.iter_mut().zip(rest) {
-                *c = s as i32;
-            }
-            local.add(&chunk, rel, h, inv_r2, rest.len());
-        }
-        acc.merge(&local);
     }
 
     fn group_samples(&self, g: &Group) -> Vec<[f64; 3]> {
@@ -963,10 +959,12 @@ impl Best {
     }
 }
 
-/// Lanes of the nearest-sample scan of a bin.
-const NEAREST_LANES: usize = 8;
+/// Samples per block of the nearest-sample scan of a bin.
+const SCAN_BLOCK: usize = 16;
 /// Lanes of the moment accumulation.
 const MOMENT_LANES: usize = 4;
+/// Bins gathered before one accumulation pass of the moments.
+const MOMENT_BINS: usize = 32;
 
 /// Per-lane weighted sums (f32, vectorizable) of the moment accumulation.
 #[derive(Default, Clone, Copy)]
@@ -1000,19 +998,6 @@ impl MomentLanes {
             self.c[3][l] += x * qy;
             self.c[4][l] += x * qz;
             self.c[5][l] += y * qz;
-        }
-    }
-
-    fn merge(&mut self, o: &MomentLanes) {
-        for l in 0..MOMENT_LANES {
-            self.w[l] += o.w[l];
-            self.n[l] += o.n[l];
-            for a in 0..3 {
-                self.m[a][l] += o.m[a][l];
-            }
-            for a in 0..6 {
-                self.c[a][l] += o.c[a][l];
-            }
         }
     }
 
@@ -1610,7 +1595,7 @@ fn assemble(out: &mut ImageBoundary, parts: Vec<SlabParts>) {
         key: u64::MAX,
         start: out.samples.len() as u64,
     });
-    out.rows.shrink_to_fit();
+    out.cells.shrink_to_fit();
 }
 
 /// Appends the groups of `parts` (sorted by key, slab order within a key).
@@ -1635,7 +1620,7 @@ fn append_groups<K: Copy + Eq>(
 }
 
 /// Appends one group made of `parts` (in slab order, so their bins are in key order),
-/// with a row table when it is not much larger than the bins.
+/// with a dense bin table when it is not much larger than the bins.
 fn append_group(out: &mut ImageBoundary, parts: Vec<Part>) -> Group {
     let start = out.bins.len();
     let mut lo = [u64::MAX; 3];
@@ -1664,25 +1649,21 @@ fn append_group(out: &mut ImageBoundary, parts: Vec<Part>) -> Group {
     let mut group = Group {
         start,
         end,
-        rows: NO_ROWS,
+        cells: NO_CELLS,
         lo,
         hi,
     };
-    let ny = hi[1] - lo[1] + 1;
-    let rows = ny.saturating_mul(hi[2] - lo[2] + 1);
+    let dims: [u64; 3] = std::array::from_fn(|a| hi[a] - lo[a] + 1);
+    let positions = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
     let bins = (end - start) as u64;
-    if rows <= 4 * bins + 64 && bins < u32::MAX as u64 {
-        group.rows = out.rows.len();
-        let mut t = start;
-        for r in 0..rows {
-            let (by, bz) = (lo[1] + r % ny, lo[2] + r / ny);
-            let first = out.grid.key([0, by, bz]);
-            while t < end && out.bins[t].key < first {
-                t += 1;
-            }
-            out.rows.push((t - start) as u32);
+    if positions <= DENSE_FACTOR * bins + DENSE_EXTRA && bins < u32::MAX as u64 {
+        group.cells = out.cells.len();
+        out.cells.resize(out.cells.len() + positions as usize, 0);
+        for t in start..end {
+            let b = out.grid.coords(out.bins[t].key);
+            let i = ((b[2] - lo[2]) * dims[1] + (b[1] - lo[1])) * dims[0] + (b[0] - lo[0]);
+            out.cells[group.cells + i as usize] = (t - start + 1) as u32;
         }
-        out.rows.push((end - start) as u32);
     }
     group
 }
