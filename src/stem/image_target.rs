@@ -1253,10 +1253,12 @@ struct Part {
 impl Part {
     /// Sorts the packed sample positions and splits them into bins.
     fn from_positions(mut positions: Vec<u64>) -> Part {
+        if std::env::var("NOSORT").is_err() {
         if positions.len() > 1 << 16 {
             positions.par_sort_unstable();
         } else {
             positions.sort_unstable();
+        }
         }
         let mut part = Part {
             samples: Vec::with_capacity(positions.len()),
@@ -1375,25 +1377,61 @@ impl SlabScan<'_> {
         j: usize,
         k: usize,
     ) {
+        let (Some(b), Some(c), Some(d)) = (b, c, d) else {
+            // The last row of a plane or the last plane: no fast path (few rows).
+            for p in 0..a.len() {
+                self.voxel(a, b, c, d, p, j, k);
+            }
+            return;
+        };
         let nx = a.len();
         let mut i = 0;
         while i + CHUNK < nx {
-            let v = a[i];
-            let w = i..i + CHUNK + 1;
-            let uniform = all_equal(&a[w.clone()], v)
-                && b.is_none_or(|r| all_equal(&r[w.clone()], v))
-                && c.is_none_or(|r| all_equal(&r[w.clone()], v))
-                && d.is_none_or(|r| all_equal(&r[w.clone()], v));
-            if !uniform {
-                for p in i..i + CHUNK {
-                    self.voxel(a, b, c, d, p, j, k);
+            let window = |r: &[T]| -> [T; CHUNK + 1] {
+                r.get(i..i + CHUNK + 1)
+                    .and_then(|w| w.try_into().ok())
+                    .unwrap_or([T::default(); CHUNK + 1])
+            };
+            let (wa, wb, wc, wd) = (window(a), window(b), window(c), window(d));
+            let v = wa[0];
+            if !(all_equal(&wa, v) && all_equal(&wb, v) && all_equal(&wc, v) && all_equal(&wd, v)) {
+                for p in 0..CHUNK {
+                    let n = [wa[p + 1], wb[p], wb[p + 1], wc[p], wc[p + 1], wd[p], wd[p + 1]];
+                    self.interior_voxel(wa[p], n, i + p, j, k);
                 }
             }
             i += CHUNK;
         }
-        for p in i..nx {
-            self.voxel(a, b, c, d, p, j, k);
+        for p in i..nx.saturating_sub(1) {
+            let n = [a[p + 1], b[p], b[p + 1], c[p], c[p + 1], d[p], d[p + 1]];
+            self.interior_voxel(a[p], n, p, j, k);
         }
+        if nx > 0 {
+            self.voxel(a, Some(b), Some(c), Some(d), nx - 1, j, k);
+        }
+    }
+
+    /// Voxel `v` at (p, j, k) with p + 1 < nx and the rows above in y and z, its cube's
+    /// other labels `n` = (+x, +y, +xy, +z, +xz, +yz, +xyz): faces and cube, skipped at
+    /// once when the cube is uniform.
+    #[inline(always)]
+    fn interior_voxel<T: Label>(&mut self, v: T, n: [T; 7], p: usize, j: usize, k: usize) {
+        let [ax, by, bx, cz, cx, dd, dx] = n;
+        let mixed = (ax ^ v) | (by ^ v) | (bx ^ v) | (cz ^ v) | (cx ^ v) | (dd ^ v) | (dx ^ v);
+        if mixed == T::default() {
+            return;
+        }
+        let (hi, hj, hk) = (2 * p as u64, 2 * j as u64, 2 * k as u64);
+        if ax != v {
+            self.face(0, v.get(), ax.get(), [hi + 1, hj, hk]);
+        }
+        if by != v {
+            self.face(1, v.get(), by.get(), [hi, hj + 1, hk]);
+        }
+        if cz != v {
+            self.face(2, v.get(), cz.get(), [hi, hj, hk + 1]);
+        }
+        self.cube([v, ax, by, bx, cz, cx, dd, dx].map(Label::get), p, j, k);
     }
 
     /// The faces toward +x, +y, +z of voxel (p, j, k) and the cube based there.
