@@ -13,8 +13,10 @@ use dracostem::image::{LoadOptions, load};
 use dracostem::mesh::TissueMesh;
 use dracostem::mesh::intersections::crossing_triangle_pairs;
 use dracostem::progress::Progress;
-use dracostem::quality::{Estimator, ImageReference, QualityOptions, compute_with_reference};
-use dracostem::stem::{StemImage, StemOptions, enhance};
+use dracostem::quality::{
+    Estimator, ImageReference, QualityOptions, compute_intrinsic, compute_with_reference,
+};
+use dracostem::stem::{StemImage, StemOptions, enhance_observed};
 use std::time::Instant;
 
 fn set(options: &mut StemOptions, key: &str, value: &str) {
@@ -39,6 +41,7 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "weight_image" => w.image = f(),
         "flip_passes" => options.flip_passes = n(),
         "smoothing_iterations" => options.smoothing_iterations = n(),
+        "polish_iterations" => options.polish_iterations = n(),
         "untangle_rounds" => options.untangle_rounds = n(),
         _ => panic!("unknown key {key}"),
     }
@@ -105,9 +108,26 @@ fn main() {
             volume: &volume,
             corners: &adjacency.corners,
         };
-        let (mesh, r) = enhance(&draco, Some(image), &options, &Progress::none()).unwrap();
+        let mut observe = |stage: &str, m: &TissueMesh| {
+            let q = compute_intrinsic(m, &QualityOptions::default()).unwrap();
+            let get = |e| q.get(e).unwrap_or(f64::NAN);
+            println!(
+                "  after {stage:>14}: {} triangles, eccentricity {:.3}, valence {:.3}, area deviation {:.3}",
+                m.triangles.len(),
+                get(Estimator::TriangleEccentricity),
+                get(Estimator::VertexValence),
+                get(Estimator::TriangleAreaDeviation),
+            );
+        };
+        let (mesh, r) = match enhance_observed(&draco, Some(image), &options, &Progress::none(), &mut observe) {
+            Ok(x) => x,
+            Err(e) => {
+                println!("STEM {run:?} failed: {}", e.message);
+                continue;
+            }
+        };
         println!(
-            "STEM {:?}: L {:.3} µm | untangle {:.3}+{:.3} s ({} -> {}), split {:.3} s, remesh {:.3} s ({} splits, {} collapses, {} flips), attach {:.3} s ({} samples), project {:.3} s, optimize {:.3} s (forces/guard/flips {:.2?}; {} passes, {} rounds, {} shortened, {} undone, {} flips), total {:.3} s",
+            "STEM {:?}: L {:.3} µm | untangle {:.3}+{:.3} s ({} -> {}), split {:.3} s, remesh {:.3} s ({} splits, {} collapses, {} flips), attach {:.3} s ({} samples), project {:.3} s, optimize {:.3} s (forces/guard/flips {:.2?}; {} passes, {} rounds, {} shortened, {} undone, {} flips), polish {:.3} s, total {:.3} s",
             run,
             r.edge_length,
             r.untangle_input.seconds,
@@ -129,6 +149,7 @@ fn main() {
             r.optimize.guard.shortened,
             r.optimize.guard.rejected,
             r.optimize.flips,
+            r.polish.seconds,
             r.seconds
         );
         scores("DRACO-STEM", &mesh, &volume, reference);

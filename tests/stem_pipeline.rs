@@ -11,7 +11,8 @@ use dracostem::mesh::TissueMesh;
 use dracostem::mesh::intersections::crossing_triangle_pairs;
 use dracostem::progress::Progress;
 use dracostem::quality::{Estimator, ImageReference, Quality, QualityOptions, compute_with_reference};
-use dracostem::stem::{StemImage, StemOptions, StemReport, enhance};
+use dracostem::mesh::invariants;
+use dracostem::stem::{StemImage, StemOptions, StemReport, enhance, enhance_observed};
 
 fn synth_tissue(params: &SynthParams) -> Tissue {
     Tissue::analysed(dome_tissue(params).unwrap().volume)
@@ -79,6 +80,38 @@ fn stem_gives_a_valid_embedded_mesh_that_beats_draco_star() {
     assert!(accuracy(&after) > accuracy(&before), "image accuracy");
     let eccentricity = |q: &Quality| q.get(Estimator::TriangleEccentricity).unwrap();
     assert!(eccentricity(&after) >= 0.85, "eccentricity {}", eccentricity(&after));
+}
+
+#[test]
+fn every_stage_leaves_a_valid_tissue_mesh() {
+    let tissue = synth_tissue(&SynthParams::hard(2));
+    let draco = draco_mesh(&tissue, false);
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    let options = StemOptions {
+        smoothing_iterations: 2,
+        ..StemOptions::default()
+    };
+    let mut seen = Vec::new();
+    let mut observe = |stage: &str, m: &TissueMesh| {
+        invariants::check(m).unwrap_or_else(|e| panic!("after {stage}: {}", e.message));
+        assert_eq!(cells(m), cells(&draco), "cells after {stage}");
+        seen.push(stage.to_string());
+    };
+    enhance_observed(&draco, Some(image), &options, &Progress::none(), &mut observe).unwrap();
+    let expected = [
+        "untangle input",
+        "split",
+        "remesh",
+        "project",
+        "optimize",
+        "polish",
+        "smooth",
+        "untangle",
+    ];
+    assert_eq!(seen, expected);
 }
 
 #[test]

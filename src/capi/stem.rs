@@ -84,6 +84,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "weight of the valence term of the flip energy (default 0.65)",
     ),
     (
+        "stem_polish_iterations",
+        "remeshing iterations after the optimization, corners kept (default 2)",
+    ),
+    (
         "stem_smoothing_iterations",
         "iterations of the final Taubin smoothing with fixed corners (default 0)",
     ),
@@ -155,6 +159,7 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_attach_max_distance" => stem.optimize.attach_max_distance = positive(key, value)?,
         "stem_flip_passes" => stem.flip_passes = count(key, value, 1000)?,
         "stem_flip_valence_weight" => stem.flip_valence_weight = real(key, value, 0.0, 1e6)?,
+        "stem_polish_iterations" => stem.polish_iterations = count(key, value, 1000)?,
         "stem_smoothing_iterations" => stem.smoothing_iterations = count(key, value, 100_000)?,
         "stem_untangle_rounds" => stem.untangle_rounds = count(key, value, 100_000)?,
         _ => return Ok(false),
@@ -203,6 +208,8 @@ pub struct dracostem_stem_report {
     pub optimize_seconds: f64,
     /// Seconds of the untangling stages.
     pub untangle_seconds: f64,
+    /// Seconds of the remeshing after the optimization (the polish).
+    pub polish_seconds: f64,
     /// Triangles of the result.
     pub triangles: u64,
     /// Vertices of the result.
@@ -237,6 +244,7 @@ impl From<&StemReport> for dracostem_stem_report {
             optimize_flips: n(r.optimize.flips),
             optimize_seconds: r.optimize.seconds,
             untangle_seconds: r.untangle_input.seconds + r.untangle.seconds,
+            polish_seconds: r.polish.seconds,
             triangles: n(r.triangles),
             vertices: n(r.vertices),
             cells: n(r.cells),

@@ -271,18 +271,6 @@ impl TriangleIndex {
             .flat_map_iter(|t| grid.cells_of(boxes[t as usize]).map(move |k| (k, t)))
             .collect();
         keyed.par_sort_unstable();
-        if std::env::var_os("DRACOSTEM_DEBUG_GRID").is_some() {
-            let max = keyed.chunk_by(|x, y| x.0 == y.0).map(|b| b.len()).max().unwrap_or(0);
-            let buckets = keyed.chunk_by(|x, y| x.0 == y.0).count();
-            eprintln!(
-                "grid: cell {:.3}, dims {:?}, {} entries in {} buckets, largest {}",
-                grid.cell,
-                grid.dims,
-                keyed.len(),
-                buckets,
-                max
-            );
-        }
         Some(TriangleIndex { grid, boxes, keyed })
     }
 
@@ -317,18 +305,26 @@ impl TriangleIndex {
     /// Every intersecting pair (t, u), t < u, of `mesh` (the mesh indexed, its vertices
     /// anywhere within the indexed boxes), sorted.
     pub fn all_crossings(&self, mesh: &TissueMesh) -> Vec<[u32; 2]> {
+        self.bucket_crossings(mesh, None)
+    }
+
+    /// The intersecting pairs found by enumerating the pairs of every grid cell (each pair
+    /// decided once, in the cell of its boxes' low corner), restricted to the pairs with a
+    /// marked triangle when `marked` is given; sorted.
+    fn bucket_crossings(&self, mesh: &TissueMesh, marked: Option<&[bool]>) -> Vec<[u32; 2]> {
         let groups: Vec<&[(u64, u32)]> = self
             .keyed
             .chunk_by(|x, y| x.0 == y.0)
             .filter(|b| b.len() > 1)
             .collect();
+        let wanted = |t: u32, u: u32| marked.is_none_or(|m| m[t as usize] || m[u as usize]);
         let mut pairs: Vec<[u32; 2]> = groups
             .par_iter()
             .flat_map_iter(|bucket| {
                 let mut found = Vec::new();
                 for (i, &(key, t)) in bucket.iter().enumerate() {
                     for &(_, u) in &bucket[i + 1..] {
-                        if self.pair_intersects(mesh, key, t, u) {
+                        if wanted(t, u) && self.pair_intersects(mesh, key, t, u) {
                             found.push([t.min(u), t.max(u)]);
                         }
                     }
@@ -344,6 +340,14 @@ impl TriangleIndex {
     /// The intersecting pairs (t, u), t < u, of `mesh` where t or u is one of `triangles`,
     /// sorted (same conditions as [`TriangleIndex::all_crossings`]).
     pub fn crossings_involving(&self, mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]> {
+        // Many triangles: one enumeration of the grid cells beats a search per triangle.
+        if 4 * triangles.len() > mesh.triangles.len() {
+            let mut marked = vec![false; mesh.triangles.len()];
+            for &t in triangles {
+                marked[t as usize] = true;
+            }
+            return self.bucket_crossings(mesh, Some(&marked));
+        }
         let mut pairs: Vec<[u32; 2]> = triangles
             .par_iter()
             .flat_map_iter(|&t| {

@@ -50,8 +50,8 @@ pub struct StemOptions {
     /// Target edge length in µm; `None`: chosen so that the mesh has about
     /// [`StemOptions::triangles_per_cell`] triangles per cell.
     pub edge_length: Option<f64>,
-    /// Triangles per cell aimed at by the automatic edge length (the paper's complexity
-    /// target, 150).
+    /// Triangles per cell surface aimed at by the automatic edge length (the paper's
+    /// complexity target is 152; ask for more, or give `edge_length`, for finer meshes).
     pub triangles_per_cell: f64,
     /// 1→4 split before remeshing.
     pub split: bool,
@@ -65,6 +65,10 @@ pub struct StemOptions {
     pub flip_passes: usize,
     /// Weight of the valence term of the flip energy (reference `neighborhood` 0.65).
     pub flip_valence_weight: f64,
+    /// Remeshing iterations after the optimization (0: none): the same edge length, the
+    /// corners kept, the optimized surface followed; it makes the triangles regular again
+    /// where the forces (and the corners pulled to the image) distorted them.
+    pub polish_iterations: usize,
     /// Iterations of the final Taubin smoothing with fixed corners (reference step 3).
     pub smoothing_iterations: usize,
     /// Rounds of local untangling (before remeshing and at the end).
@@ -82,6 +86,7 @@ impl Default for StemOptions {
             optimize: OptimizeOptions::default(),
             flip_passes: 3,
             flip_valence_weight: 0.65,
+            polish_iterations: 2,
             smoothing_iterations: 0,
             untangle_rounds: 20,
         }
@@ -118,6 +123,8 @@ pub struct StemReport {
     pub project: (GuardStats, f64),
     /// The optimization loop.
     pub optimize: OptimizeReport,
+    /// Remeshing after the optimization.
+    pub polish: RemeshReport,
     /// Final smoothing: guarded moves and seconds.
     pub smooth: (GuardStats, f64),
     /// Final untangling.
@@ -143,19 +150,33 @@ impl AttachTargets for ImageBoundary {
     }
 }
 
-/// The edge length giving about `per_cell` triangles per cell of equilateral triangles
-/// over the walls of `mesh`: √(A / (per_cell · cells · √3/4)).
+/// The edge length giving about `per_cell` triangles on the closed surface of
+/// each cell of `mesh` (the paper's "triangles necessary to represent one cell", which the
+/// mesh complexity estimator compares with 152): √(S / (per_cell · cells · a)), with a
+/// the [`REMESHED_TRIANGLE_AREA`], where
+/// S sums the cell surface areas, an inner wall counting for both its cells. The whole
+/// mesh then has fewer triangles than `per_cell` times the cells (about half as many in a
+/// tissue whose walls are mostly inner walls).
 pub fn automatic_edge_length(mesh: &TissueMesh, per_cell: f64) -> f64 {
-    let area: f64 = (0..mesh.triangles.len())
+    let surfaces: f64 = (0..mesh.triangles.len())
         .map(|t| {
             let [a, b, c] = mesh.triangle_points(t);
-            triangle_area(a, b, c)
+            let sides = mesh.triangle_cells[t]
+                .iter()
+                .filter(|&&c| c != mesh.exterior)
+                .count();
+            triangle_area(a, b, c) * sides as f64
         })
         .sum();
     let topo = mesh.topology();
     let cells = topo.cell_labels.len().max(1) as f64;
-    (area / (per_cell * cells * 3f64.sqrt() / 4.0)).sqrt()
+    (surfaces / (per_cell * cells * REMESHED_TRIANGLE_AREA)).sqrt()
 }
+
+/// Mean triangle area of the remeshed mesh in units of L² (L the target edge length):
+/// remeshing keeps edges between 4/5·L and 4/3·L and lands below the equilateral
+/// √3/4 ≈ 0.433·L²; measured on generated and meristem tissues.
+pub const REMESHED_TRIANGLE_AREA: f64 = 0.385;
 
 fn validate(options: &StemOptions) -> Result<()> {
     let positive = |name: &str, v: f64| {
@@ -211,6 +232,30 @@ pub fn enhance(
     options: &StemOptions,
     progress: &Progress,
 ) -> Result<(TissueMesh, StemReport)> {
+    enhance_observed(mesh, image, options, progress, &mut |_, _| {})
+}
+
+/// [`enhance`], calling `observe(stage, mesh)` with the mesh after each stage that ran
+/// ("untangle input", "split", "remesh", "project", "optimize", "smooth", "untangle").
+/// Each stage's mesh is also checked against the tissue-mesh invariants; a stage that
+/// broke them fails the call with an `Algorithm` error naming the stage.
+pub fn enhance_observed(
+    mesh: &TissueMesh,
+    image: Option<StemImage>,
+    options: &StemOptions,
+    progress: &Progress,
+    observe: &mut dyn FnMut(&str, &TissueMesh),
+) -> Result<(TissueMesh, StemReport)> {
+    let mut stage_done = |stage: &str, m: &TissueMesh| -> Result<()> {
+        invariants::check(m).map_err(|e| {
+            Error::new(
+                ErrorKind::Algorithm,
+                format!("STEM stage {stage} left an invalid mesh: {}", e.message),
+            )
+        })?;
+        observe(stage, m);
+        Ok(())
+    };
     let start = Instant::now();
     validate(options)?;
     invariants::check(mesh).map_err(|e| {
@@ -252,6 +297,7 @@ pub fn enhance(
 
     report.untangle_input =
         untangle(&mut work, &mut tolerated, targets, options, progress)?;
+    stage_done("untangle input", &work)?;
 
     if options.split {
         progress.report("stem split", 0.0)?;
@@ -259,6 +305,7 @@ pub fn enhance(
         work = split_triangles(&work);
         tolerated = crossing_triangle_pairs(&work);
         report.split = (work.triangles.len(), t.elapsed().as_secs_f64());
+        stage_done("split", &work)?;
     }
     if options.remesh_iterations > 0 {
         progress.report("stem remesh", 0.0)?;
@@ -271,12 +318,14 @@ pub fn enhance(
         work = remeshed;
         report.remesh = r;
         tolerated = crossing_triangle_pairs(&work);
+        stage_done("remesh", &work)?;
     }
     if let (Some(b), true) = (boundary.as_ref(), options.project_surface) {
         progress.report("stem project", 0.0)?;
         let t = Instant::now();
         let stats = project_onto_surface(&mut work, b, options, &mut tolerated);
         report.project = (stats, t.elapsed().as_secs_f64());
+        stage_done("project", &work)?;
     }
 
     let corners = corner_targets(&work, image);
@@ -303,6 +352,21 @@ pub fn enhance(
         Some(&mut flip),
         progress,
     )?;
+    stage_done("optimize", &work)?;
+
+    if options.polish_iterations > 0 {
+        progress.report("stem polish", 0.0)?;
+        let fixed = image_corner_flags(&work, image);
+        let polish_options = RemeshOptions {
+            iterations: options.polish_iterations,
+            ..RemeshOptions::new(report.edge_length)
+        };
+        let (polished, r) = remesh(&work, &fixed, &polish_options)?;
+        work = polished;
+        report.polish = r;
+        tolerated = crossing_triangle_pairs(&work);
+        stage_done("polish", &work)?;
+    }
 
     if options.smoothing_iterations > 0 {
         let t = Instant::now();
@@ -331,10 +395,11 @@ pub fn enhance(
             progress,
         )?;
         report.smooth = (r.guard, t.elapsed().as_secs_f64());
+        stage_done("smooth", &work)?;
     }
 
     report.untangle = untangle(&mut work, &mut tolerated, targets, options, progress)?;
-    invariants::check(&work)?;
+    stage_done("untangle", &work)?;
     let left = crossing_triangle_pairs(&work);
     report.crossing_triangle_pairs = left.len();
     report.triangles = work.triangles.len();

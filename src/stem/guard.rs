@@ -8,18 +8,38 @@
 //! tolerated set for good, so the count of intersecting pairs never grows and reaches 0
 //! once the tolerated pairs are resolved.
 //!
-//! Rounds: every vertex of a newly intersecting pair that moved goes back halfway towards
+//! A move may not flatten a triangle either: a triangle whose shape ratio
+//! 2·area / (longest edge)² (√3/2 when equilateral, 0 when degenerate) falls below
+//! [`SHAPE_FLOOR`] and below its ratio before the batch counts like a new intersection.
+//!
+//! Rounds: every vertex of a newly intersecting pair (or flattened triangle) that moved goes back halfway towards
 //! its old position, and all the way after [`HALVINGS`] rounds; only the triangles around
 //! the vertices moved back are checked again. It ends because each round moves at least
 //! one vertex back, and the old positions are free of new intersections.
 
-use crate::geometry::vec::{Vec3, add, scale};
+use crate::geometry::vec::{Vec3, add, cross, dot, norm, scale, sub};
 use crate::mesh::TissueMesh;
 use crate::mesh::intersections::TriangleIndex;
 use crate::mesh::topology::Csr;
 
 /// Rounds a vertex is moved back halfway before it is put back where it was.
 pub const HALVINGS: u8 = 2;
+
+/// The shape ratio under which a move may not push a triangle (about a 6° smallest
+/// angle); triangles already flatter may not get flatter.
+pub const SHAPE_FLOOR: f64 = 0.1;
+
+/// Shape ratio of a triangle: 2·area / (longest edge)², √3/2 for an equilateral one.
+pub fn shape_ratio(p: [Vec3; 3]) -> f64 {
+    let longest = [sub(p[1], p[0]), sub(p[2], p[1]), sub(p[0], p[2])]
+        .iter()
+        .map(|e| dot(*e, *e))
+        .fold(0.0, f64::max);
+    if longest == 0.0 {
+        return 0.0;
+    }
+    norm(cross(sub(p[1], p[0]), sub(p[2], p[0]))) / longest
+}
 
 /// What one guarded batch did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -65,41 +85,34 @@ pub fn apply_moves(
     if moved.is_empty() {
         return stats;
     }
-    let debug = std::env::var_os("DRACOSTEM_DEBUG_GUARD").is_some();
-    let t0 = std::time::Instant::now();
     let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
         return stats;
     };
-    if debug {
-        eprintln!("guard: index {:.4} s", t0.elapsed().as_secs_f64());
-    }
+    let mut check = triangles_of(vertex_triangles, &moved);
+    let floors = Floors::new(mesh, &check);
     mesh.vertices.copy_from_slice(proposed);
     let mut halvings = vec![0u8; old.len()];
-    let mut check = triangles_of(vertex_triangles, &moved);
     loop {
-        let t1 = std::time::Instant::now();
         let found = index.crossings_involving(mesh, &check);
-        if debug {
-            eprintln!(
-                "guard: round {} checks {} triangles, {} pairs, {:.4} s",
-                stats.rounds,
-                check.len(),
-                found.len(),
-                t1.elapsed().as_secs_f64()
-            );
-        }
         let new: Vec<[u32; 2]> = found
             .into_iter()
             .filter(|p| tolerated.binary_search(p).is_err())
             .collect();
-        if new.is_empty() {
+        let flattened: Vec<u32> = check
+            .iter()
+            .copied()
+            .filter(|&t| shape_ratio(mesh.triangle_points(t as usize)) < floors.get(t))
+            .collect();
+        if new.is_empty() && flattened.is_empty() {
             break;
         }
         stats.rounds += 1;
         let mut back: Vec<u32> = new
             .iter()
             .flatten()
-            .flat_map(|&t| mesh.triangles[t as usize])
+            .copied()
+            .chain(flattened)
+            .flat_map(|t| mesh.triangles[t as usize])
             .filter(|&v| mesh.vertices[v as usize] != old[v as usize])
             .collect();
         back.sort_unstable();
@@ -133,6 +146,34 @@ pub fn apply_moves(
         tolerated.retain(|p| still.binary_search(p).is_ok());
     }
     stats
+}
+
+/// The shape ratio each triangle of a batch may not go below: its ratio before the batch,
+/// capped at [`SHAPE_FLOOR`].
+struct Floors {
+    triangles: Vec<u32>,
+    floor: Vec<f64>,
+}
+
+impl Floors {
+    /// The floors of `triangles` (sorted) at the current positions of `mesh`.
+    fn new(mesh: &TissueMesh, triangles: &[u32]) -> Floors {
+        let floor = triangles
+            .iter()
+            .map(|&t| shape_ratio(mesh.triangle_points(t as usize)).min(SHAPE_FLOOR))
+            .collect();
+        Floors {
+            triangles: triangles.to_vec(),
+            floor,
+        }
+    }
+
+    /// The floor of triangle `t` (0 for a triangle not in the batch).
+    fn get(&self, t: u32) -> f64 {
+        self.triangles
+            .binary_search(&t)
+            .map_or(0.0, |i| self.floor[i])
+    }
 }
 
 /// The triangles of `vertices` (sorted, unique).

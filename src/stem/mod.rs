@@ -13,4 +13,4 @@ pub mod remesh;
 pub mod skeleton;
 pub mod split;
 
-pub use enhance::{StemImage, StemOptions, StemReport, enhance};
+pub use enhance::{StemImage, StemOptions, StemReport, enhance, enhance_observed};
