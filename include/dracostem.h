@@ -810,6 +810,115 @@ dracostem_status dracostem_image_free(struct dracostem_image *image);
 const char *dracostem_image_last_error(const struct dracostem_image *image);
 
 /**
+ * Borrowed views of the area of every triangle (`*areas`, µm²) and of its three interior
+ * angles (`*angles`, 3 doubles per triangle in radians: the angle at the triangle's first,
+ * second and third vertex as listed by `dracostem_mesh_triangles`); `*count` triangles.
+ * Either array out-param may be NULL when not wanted; `count` may not. Computed on first
+ * use; valid until the mesh is modified (`dracostem_mesh_orient`) or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_triangle_measures(const struct dracostem_mesh *mesh,
+                                                  const double **areas,
+                                                  const double **angles,
+                                                  size_t *count);
+
+/**
+ * Borrowed views of the distinct edges of the mesh, as `edge_count` of
+ * `dracostem_mesh_info`: `*edges` receives 2 vertex indices per edge (lower first; edges in
+ * ascending lexicographic order), `*lengths` their lengths (µm) and `*triangle_counts` the
+ * number of triangles using each edge (2 inside a wall, 3 or more on a junction line).
+ * Any array out-param may be NULL when not wanted; `count` may not. Computed on first use;
+ * valid until the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_edge_measures(const struct dracostem_mesh *mesh,
+                                              const uint32_t **edges,
+                                              const double **lengths,
+                                              const uint32_t **triangle_counts,
+                                              size_t *count);
+
+/**
+ * Borrowed view of the valence of every vertex in the whole mesh (its number of distinct
+ * neighbours along edges, over all walls): `*valences` receives `*count` entries, one per
+ * vertex of `dracostem_mesh_vertices`. Computed on first use; valid until the mesh is
+ * modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `valences` and `count` writable.
+ */
+dracostem_status dracostem_mesh_vertex_valences(const struct dracostem_mesh *mesh,
+                                                const uint32_t **valences,
+                                                size_t *count);
+
+/**
+ * Borrowed views of the vertices of every cell's closed surface, as compressed rows in the
+ * order of `dracostem_mesh_cell_labels`: `*offsets` receives `*count` + 1 entries, and
+ * cell i's vertices (ascending) are `vertices[offsets[i] .. offsets[i + 1]]`, each with its
+ * valence in that cell's surface (the number of distinct neighbours over the cell's own
+ * triangles) at the same position of `*valences`. Any array out-param may be NULL when not
+ * wanted; `count` (the number of cells) may not. Computed on first use; valid until the
+ * mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_cell_surfaces(const struct dracostem_mesh *mesh,
+                                              const uint32_t **offsets,
+                                              const uint32_t **vertices,
+                                              const uint32_t **valences,
+                                              size_t *count);
+
+/**
+ * Borrowed views of per-cell measures, in the order of `dracostem_mesh_cell_labels`:
+ * `*hull_volumes` (µm³, the volume of the convex hull of the cell's vertices, the
+ * denominator of the cell convexity estimator), and the closure defects of the cell's
+ * surface: `*open_edges` (edges used by an odd number of the cell's triangles: the cell is
+ * not closed there), `*pinched_edges` (edges used by more than two of its triangles) and
+ * `*pinched_vertices` (vertices around which its triangles form more than one fan, joined
+ * through shared edges). A cell with no defect is a closed 2-manifold surface; open cells
+ * fail `dracostem_mesh_check`, pinched ones pass it. Any array out-param may be NULL when
+ * not wanted; `count` (the number of cells) may not. Computed on first use; valid until
+ * the mesh is modified or freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `count` writable; the other out-params NULL or
+ * writable.
+ */
+dracostem_status dracostem_mesh_cell_measures(const struct dracostem_mesh *mesh,
+                                              const double **hull_volumes,
+                                              const uint32_t **open_edges,
+                                              const uint32_t **pinched_edges,
+                                              const uint32_t **pinched_vertices,
+                                              size_t *count);
+
+/**
+ * Copies the labels of `image` (nx·ny·nz samples, x fastest: index i + nx·(j + ny·k), as
+ * the image holds them after loading: label 0 already merged into a non-zero background)
+ * into the caller's `buffer` as samples of `sample_type` (a `dracostem_sample_type`
+ * value: 1 = uint8_t, 2 = uint16_t, 4 = uint32_t), which holds `capacity` samples;
+ * `*count` (may be NULL) receives nx·ny·nz. A NULL `buffer` with capacity 0 is a size
+ * query; a smaller buffer gives `DRACOSTEM_STATUS_BUFFER_TOO_SMALL`, a label too large for
+ * `sample_type` or a misaligned buffer `DRACOSTEM_STATUS_INVALID_ARGUMENT`; the buffer is
+ * untouched on failure.
+ *
+ * # Safety
+ * `image` must be a live image handle; `buffer` NULL or writable for `capacity` samples of
+ * `sample_type`; `count` NULL or writable.
+ */
+dracostem_status dracostem_image_copy_labels(const struct dracostem_image *image,
+                                             uint32_t sample_type,
+                                             void *buffer,
+                                             size_t capacity,
+                                             size_t *count);
+
+/**
  * Creates a mesh from caller arrays (copied): `vertices` holds 3·vertex_count doubles
  * (x, y, z in µm), `triangles` 3·triangle_count vertex indices and `triangle_cells`
  * 2·triangle_count labels (the cells on either side; `exterior` stands for the outside).

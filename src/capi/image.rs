@@ -44,7 +44,7 @@ pub enum dracostem_sample_type {
 }
 
 impl dracostem_sample_type {
-    fn from_code(code: u32) -> CallResult<Self> {
+    pub(crate) fn from_code(code: u32) -> CallResult<Self> {
         match code {
             1 => Ok(Self::U8),
             2 => Ok(Self::U16),

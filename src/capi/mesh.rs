@@ -4,6 +4,7 @@
 //! output.
 
 use super::ffi::{self, CallResult, Failure, HandleType};
+use super::measures::MeasureCache;
 use super::options::dracostem_options;
 use super::status::dracostem_status;
 use crate::io::{self, Format, WriteOptions};
@@ -37,6 +38,8 @@ pub(crate) struct MeshValue {
     curvature: OnceLock<CurvatureArrays>,
     /// Crossing triangle pairs behind `dracostem_mesh_crossing_pairs`.
     crossings: OnceLock<Vec<[u32; 2]>>,
+    /// The measure arrays of `dracostem_mesh_*_measures` and friends (as `topology`).
+    pub(crate) measures: MeasureCache,
     /// User per-cell values written with the mesh.
     pub properties: CellProperties,
 }
@@ -51,6 +54,7 @@ impl MeshValue {
             walls: OnceLock::new(),
             curvature: OnceLock::new(),
             crossings: OnceLock::new(),
+            measures: MeasureCache::default(),
             properties: CellProperties::new(),
         }
     }
@@ -68,6 +72,7 @@ impl MeshValue {
         self.walls = OnceLock::new();
         self.curvature = OnceLock::new();
         self.crossings = OnceLock::new();
+        self.measures = MeasureCache::default();
     }
 
     /// The per-cell geometry arrays (computed once).

@@ -21,6 +21,7 @@
 pub mod complex;
 mod ffi;
 pub mod image;
+pub mod measures;
 pub mod mesh;
 pub mod options;
 pub mod progress;
