@@ -83,3 +83,6 @@ endif()
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/comparators/CMakeLists.txt")
   add_subdirectory(comparators)
 endif()
+
+# The comparison harness (issue 9): Table 1 and the OpenMesh / CGAL / TetGen cross-checks.
+add_subdirectory(harness)
