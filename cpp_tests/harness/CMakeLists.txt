@@ -19,6 +19,7 @@
 #   crosscheck_openmesh_*               OpenMesh vs the library (checked method and baselines)
 #   crosscheck_cgal_*                   CGAL vs the library
 #   fem_tetgen_{generated,seg_2_ok}     the FEM-readiness claim, with the tetgen executable
+#                                       (and p194_t2 once the STEM rows are on)
 # Outputs go to <build>/cpp_tests/harness/table1/. `cmake --build . --target table1_readme`
 # prints the README table again from the CSV files of the last run.
 
@@ -141,15 +142,23 @@ function(dracostem_crosscheck check name image key)
   set_tests_properties(crosscheck_${check}_${name} PROPERTIES FIXTURES_REQUIRED table1_${image}
     LABELS harness TIMEOUT 600)
 endfunction()
-foreach(_image generated seg_2_ok)
-  # The library's mesh (DRACO-STEM once STEM lands): every cell must be a closed 2-manifold.
-  dracostem_crosscheck(openmesh ${_image} ${_image} ${DRACOSTEM_HARNESS_CHECKED} --expect-manifold)
-  dracostem_crosscheck(cgal ${_image} ${_image} ${DRACOSTEM_HARNESS_CHECKED})
+# The FEM-readiness check needs walls that do not cross: p194-t2's DRACO-Star mesh still has
+# crossing pairs, so it joins once its mesh is DRACO-STEM's.
+set(_fem_images generated seg_2_ok)
+if(_have_stem)
+  list(APPEND _fem_images p194_t2)
+endif()
+foreach(_image ${_fem_images})
   add_test(NAME fem_tetgen_${_image}
     COMMAND harness fem "${_out}/${_image}.${DRACOSTEM_HARNESS_CHECKED}.dsm" "${_out}/${_image}_fem"
             "${DRACOSTEM_TETGEN_EXECUTABLE}")
   set_tests_properties(fem_tetgen_${_image} PROPERTIES FIXTURES_REQUIRED table1_${_image}
     LABELS harness TIMEOUT 900)
+endforeach()
+foreach(_image generated seg_2_ok)
+  # The library's mesh (DRACO-STEM once STEM lands): every cell must be a closed 2-manifold.
+  dracostem_crosscheck(openmesh ${_image} ${_image} ${DRACOSTEM_HARNESS_CHECKED} --expect-manifold)
+  dracostem_crosscheck(cgal ${_image} ${_image} ${DRACOSTEM_HARNESS_CHECKED})
 endforeach()
 # The baselines of the generated tissue: pinched cells, so the agreement of the closure
 # verdicts is tested both ways; interfaces of a tetrahedral mesh never cross.

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -77,6 +78,54 @@ std::vector<std::vector<double>> read_table(const std::string &path, std::vector
     return rows;
 }
 
+/// The wall triangles and cells behind TetGen's "(a, b, c) and (d, e, f)" lines of -d.
+std::string name_intersections(const MeshArrays &arrays, const std::string &output) {
+    std::map<std::array<long, 3>, std::size_t> triangle_of;
+    for (std::size_t t = 0; t < arrays.triangle_count(); ++t) {
+        std::array<long, 3> key{long(arrays.tri[3 * t]), long(arrays.tri[3 * t + 1]), long(arrays.tri[3 * t + 2])};
+        std::sort(key.begin(), key.end());
+        triangle_of[key] = t;
+    }
+    std::set<std::uint32_t> cells;
+    std::size_t pairs = 0, unknown = 0;
+    std::istringstream lines(output);
+    std::string line;
+    while (std::getline(lines, line)) {
+        long v[6];
+        if (std::sscanf(line.c_str(), " (%ld, %ld, %ld) and (%ld, %ld, %ld)", &v[0], &v[1], &v[2], &v[3], &v[4],
+                        &v[5]) != 6) {
+            continue;
+        }
+        ++pairs;
+        for (int k = 0; k < 2; ++k) {
+            std::array<long, 3> key{v[3 * k], v[3 * k + 1], v[3 * k + 2]};
+            std::sort(key.begin(), key.end());
+            auto it = triangle_of.find(key);
+            if (it == triangle_of.end()) {
+                ++unknown;
+                continue;
+            }
+            for (int side = 0; side < 2; ++side) {
+                const std::uint32_t c = arrays.cells[2 * it->second + std::size_t(side)];
+                if (c != arrays.exterior) cells.insert(c);
+            }
+        }
+    }
+    std::ostringstream s;
+    s << pairs << " intersecting triangle pairs listed by tetgen -d";
+    if (unknown) s << " (" << unknown << " triangles not found in the mesh)";
+    s << "; the cells of their walls (" << cells.size() << "):";
+    std::size_t shown = 0;
+    for (std::uint32_t c : cells) {
+        if (shown++ == 60) {
+            s << " ...";
+            break;
+        }
+        s << " " << c;
+    }
+    return s.str();
+}
+
 }  // namespace
 
 int check_fem(const std::string &dump, const std::string &prefix, const std::string &tetgen,
@@ -119,7 +168,8 @@ int check_fem(const std::string &dump, const std::string &prefix, const std::str
     const bool no_intersection = output.find("No faces are intersecting") != std::string::npos;
     if (rc != 0 || !no_intersection) {
         failures.add("tetgen -d (exit " + std::to_string(rc) + ") does not report \"No faces are intersecting\":\n" +
-                     tail(output, 25));
+                     tail(output, 12));
+        failures.add(name_intersections(arrays, output));
         return failures.finish("the PLC is not free of self-intersections");
     }
     // Tetrahedralization with region attributes.
