@@ -296,6 +296,10 @@ int run_table(const TableArgs &args) {
     for (const Row &r : rows) {
         if (r.status == "ok" && r.check != "ok") md << "- " << r.method->name << ": `dracostem_mesh_check`: " << r.check << "\n";
     }
+    md << "- s: seconds to make the mesh from the analysed tissue (the IDRA rows: from the image, extraction "
+          "and dracostem_mesh_from_arrays included; STEM rows: their base mesh plus the enhancement), on the "
+          "machine that ran the test. Pinched cells: an edge used by more than two of the cell's triangles or a "
+          "vertex where its surface touches itself; open cells: an edge used an odd number of times.\n";
     for (const std::string &n : notes) md << "- " << n << "\n";
     md << "- Whole run: " << num(total.seconds(), 1) << " s.\n";
     std::ofstream(stem + ".md", std::ios::trunc) << md.str();
