@@ -22,6 +22,8 @@ endfunction()
 # API tests.
 dracostem_c_test(capi_c test_capi.c "${CMAKE_CURRENT_BINARY_DIR}")
 dracostem_cxx_test(capi_cpp test_capi.cpp)
+dracostem_cxx_test(stem_cpp test_stem.cpp "${CMAKE_CURRENT_BINARY_DIR}")
+set_tests_properties(stem_cpp PROPERTIES TIMEOUT 600)
 
 # Header hygiene: the header alone as C11 and as C++17, and twice in one translation unit.
 dracostem_c_test(header_alone_c11 header_alone.c)

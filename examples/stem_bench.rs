@@ -79,13 +79,19 @@ fn main() {
     let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
     println!("load + analysis {:.2} s", t.elapsed().as_secs_f64());
     let t = Instant::now();
-    let draco = reconstruct(
-        DracoInput::new(&volume, &adjacency),
-        &DracoOptions::default(),
-        &Progress::none(),
-    )
-    .unwrap()
-    .mesh;
+    // STEM_BENCH_MESH=FILE.ply: start from that mesh instead of DRACO-Star's.
+    let draco = match std::env::var_os("STEM_BENCH_MESH") {
+        Some(file) => dracostem::io::read(std::path::Path::new(&file)).unwrap(),
+        None => {
+            reconstruct(
+                DracoInput::new(&volume, &adjacency),
+                &DracoOptions::default(),
+                &Progress::none(),
+            )
+            .unwrap()
+            .mesh
+        }
+    };
     println!("DRACO-Star {:.2} s", t.elapsed().as_secs_f64());
     let reference = ImageReference {
         cells: &adjacency.cells,

@@ -24,7 +24,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "stem_triangles_per_cell",
         "triangles per cell aimed at by the automatic edge length (default 150)",
     ),
-    ("stem_split", "1→4 split before remeshing: true or false (default true)"),
+    (
+        "stem_split",
+        "1→4 split of coarse inputs (mean edge above 1.5 target lengths) before remeshing: true or false (default true)",
+    ),
     (
         "stem_remesh_iterations",
         "isotropic remeshing iterations, 0 for none (default 5)",

@@ -20,14 +20,14 @@ use std::time::Instant;
 
 use super::flip::{FlipEnergy, flip_edges};
 use super::forces::{AttachTargets, ForceWeights};
-use super::guard::{GuardStats, apply_moves};
+use super::guard::{GuardStats, apply_moves, apply_moves_within};
 use super::image_target::{BoundaryOptions, ImageBoundary};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize};
 use super::remesh::{RemeshOptions, RemeshReport, remesh};
 use super::skeleton::{Skeleton, VertexKind};
 use super::split::split_triangles;
 use crate::analysis::Corner;
-use crate::geometry::vec::{Vec3, add, scale, sub, triangle_area};
+use crate::geometry::vec::{Vec3, add, distance, scale, sub, triangle_area};
 use crate::image::LabelVolume;
 use crate::mesh::intersections::crossing_triangle_pairs;
 use crate::mesh::{TissueMesh, invariants};
@@ -53,7 +53,9 @@ pub struct StemOptions {
     /// Triangles per cell surface aimed at by the automatic edge length (the paper's
     /// complexity target is 152; ask for more, or give `edge_length`, for finer meshes).
     pub triangles_per_cell: f64,
-    /// 1→4 split before remeshing.
+    /// 1→4 split before remeshing, for coarse inputs: applied when the input's mean edge
+    /// is longer than [`SPLIT_ABOVE`] times the target edge length (DRACO meshes), not to
+    /// inputs already finer (an IDRA mesh from CGAL).
     pub split: bool,
     /// Remeshing iterations (0: no remeshing).
     pub remesh_iterations: usize,
@@ -171,6 +173,22 @@ pub fn automatic_edge_length(mesh: &TissueMesh, per_cell: f64) -> f64 {
     let topo = mesh.topology();
     let cells = topo.cell_labels.len().max(1) as f64;
     (surfaces / (per_cell * cells * REMESHED_TRIANGLE_AREA)).sqrt()
+}
+
+/// The 1→4 split is applied when the mean edge is longer than this many target lengths.
+pub const SPLIT_ABOVE: f64 = 1.5;
+
+/// Mean length of the triangle edges (each edge counted once per triangle side).
+fn mean_edge_length(mesh: &TissueMesh) -> f64 {
+    let total: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|v| mesh.vertices[v as usize]);
+            distance(p[0], p[1]) + distance(p[1], p[2]) + distance(p[2], p[0])
+        })
+        .sum();
+    total / (3 * mesh.triangles.len().max(1)) as f64
 }
 
 /// Mean triangle area of the remeshed mesh in units of L² (L the target edge length):
@@ -295,11 +313,18 @@ pub fn enhance_observed(
     };
     let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
 
-    report.untangle_input =
-        untangle(&mut work, &mut tolerated, targets, options, progress)?;
+    let corners_now = corner_targets(&work, image);
+    report.untangle_input = untangle(
+        &mut work,
+        &mut tolerated,
+        targets,
+        &corners_now,
+        options,
+        progress,
+    )?;
     stage_done("untangle input", &work)?;
 
-    if options.split {
+    if options.split && mean_edge_length(&work) > SPLIT_ABOVE * report.edge_length {
         progress.report("stem split", 0.0)?;
         let t = Instant::now();
         work = split_triangles(&work);
@@ -398,7 +423,15 @@ pub fn enhance_observed(
         stage_done("smooth", &work)?;
     }
 
-    report.untangle = untangle(&mut work, &mut tolerated, targets, options, progress)?;
+    let corners_now = corner_targets(&work, image);
+    report.untangle = untangle(
+        &mut work,
+        &mut tolerated,
+        targets,
+        &corners_now,
+        options,
+        progress,
+    )?;
     stage_done("untangle", &work)?;
     let left = crossing_triangle_pairs(&work);
     report.crossing_triangle_pairs = left.len();
@@ -460,6 +493,7 @@ fn corner_targets(mesh: &TissueMesh, image: Option<StemImage>) -> Vec<(u32, Vec3
     for (v, s, n) in sums {
         out.push((v, scale(s, 1.0 / n as f64)));
     }
+    out.sort_by_key(|c| c.0);
     out
 }
 
@@ -495,18 +529,48 @@ fn project_onto_surface(
     apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated)
 }
 
+/// The vertices of the intersecting pairs' triangles, grown by `rings` rings.
+fn tangled_region(
+    mesh: &TissueMesh,
+    topo: &crate::mesh::Topology,
+    pairs: &[[u32; 2]],
+    rings: usize,
+) -> Vec<u32> {
+    let mut region: Vec<u32> = pairs
+        .iter()
+        .flatten()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .collect();
+    region.sort_unstable();
+    region.dedup();
+    for _ in 0..rings {
+        let grown: Vec<u32> = region
+            .iter()
+            .flat_map(|&v| topo.vertex_neighbors.row(v as usize).iter().copied())
+            .collect();
+        region.extend(grown);
+        region.sort_unstable();
+        region.dedup();
+    }
+    region
+}
+
 /// No vertex is fixed by the projection itself beyond the skeleton's corners.
 fn image_corner_flags_from(_topo: &crate::mesh::Topology, mesh: &TissueMesh) -> Vec<bool> {
     vec![false; mesh.vertices.len()]
 }
 
-/// Local untangling: the vertices of intersecting pairs (and, as rounds go by, their
-/// neighbours) move towards the mean of their smoothing neighbours and their image
-/// target; every move guarded, so pairs are only ever resolved, never added.
+/// Local untangling: the vertices around intersecting pairs move towards the mean of their
+/// smoothing neighbours and their image target (wall or junction boundary of their labels,
+/// image corner position for corners); the region grows by a ring every other round. The
+/// triangles of the region may cross each other on the way (their pairs are tolerated while
+/// they rearrange), never a triangle outside it, so each round can only shrink the tangle's
+/// reach: the image boundaries the vertices are pulled to do not cross.
 fn untangle(
     mesh: &mut TissueMesh,
     tolerated: &mut Vec<[u32; 2]>,
     targets: Option<&dyn AttachTargets>,
+    corners: &[(u32, Vec3)],
     options: &StemOptions,
     progress: &Progress,
 ) -> Result<UntangleReport> {
@@ -518,40 +582,42 @@ fn untangle(
     let topo = mesh.topology();
     let skeleton = Skeleton::new(mesh, &topo, None);
     let max = options.optimize.attach_max_distance;
+    let mut step = 0.7;
+    let mut rings = 1;
     for round in 0..options.untangle_rounds {
         if tolerated.is_empty() {
             break;
         }
         progress.report("stem untangle", round as f64 / options.untangle_rounds as f64)?;
-        // Vertices of the intersecting triangles, grown by one ring every 4 rounds.
-        let mut region: Vec<u32> = tolerated
-            .iter()
-            .flatten()
-            .flat_map(|&t| mesh.triangles[t as usize])
-            .collect();
-        region.sort_unstable();
-        region.dedup();
-        for _ in 0..round / 4 {
-            let grown: Vec<u32> = region
-                .iter()
-                .flat_map(|&v| topo.vertex_neighbors.row(v as usize).iter().copied())
-                .collect();
-            region.extend(grown);
-            region.sort_unstable();
-            region.dedup();
+        let region = tangled_region(mesh, &topo, tolerated, rings);
+        let mut free = vec![false; mesh.triangles.len()];
+        for &v in &region {
+            for &t in topo.vertex_triangles.row(v as usize) {
+                free[t as usize] = true;
+            }
         }
         let mut proposed = mesh.vertices.clone();
         for &v in &region {
             let v = v as usize;
+            let x = mesh.vertices[v];
             let nbrs: &[u32] = match skeleton.kind(v) {
                 VertexKind::Wall => topo.vertex_neighbors.row(v),
                 VertexKind::Junction => skeleton.line_neighbors.row(v),
-                VertexKind::Corner => continue,
+                VertexKind::Corner => {
+                    // To its image corner when it has one, else to the mean of its
+                    // neighbours: the corners of a coarse mesh are most of its vertices.
+                    match corners.binary_search_by_key(&(v as u32), |c| c.0) {
+                        Ok(i) => {
+                            proposed[v] = add(x, scale(sub(corners[i].1, x), step));
+                            continue;
+                        }
+                        Err(_) => topo.vertex_neighbors.row(v),
+                    }
+                }
             };
             if nbrs.is_empty() {
                 continue;
             }
-            let x = mesh.vertices[v];
             let mean = scale(
                 nbrs.iter().fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
                 1.0 / nbrs.len() as f64,
@@ -566,9 +632,22 @@ fn untangle(
                 Some(p) => scale(add(mean, p), 0.5),
                 None => mean,
             };
-            proposed[v] = add(x, scale(sub(goal, x), 0.5));
+            proposed[v] = add(x, scale(sub(goal, x), step));
         }
-        apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated);
+        // The region may rearrange freely, but a round that leaves more intersecting
+        // pairs than it found is undone and tried again with every move guarded (which
+        // never adds a pair); then the next round takes a shorter step, a wider region.
+        let (before, pairs_before) = (mesh.vertices.clone(), tolerated.clone());
+        apply_moves_within(mesh, &topo.vertex_triangles, &proposed, tolerated, &free);
+        if tolerated.len() > pairs_before.len() {
+            mesh.vertices = before;
+            *tolerated = pairs_before.clone();
+            apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated);
+        }
+        if tolerated.len() >= pairs_before.len() {
+            step = if step < 0.1 { 0.7 } else { step * 0.5 };
+            rings += 1;
+        }
         report.rounds += 1;
     }
     report.crossings_after = tolerated.len();

@@ -74,6 +74,21 @@ pub fn apply_moves(
     proposed: &[Vec3],
     tolerated: &mut Vec<[u32; 2]>,
 ) -> GuardStats {
+    apply_moves_within(mesh, vertex_triangles, proposed, tolerated, &[])
+}
+
+/// [`apply_moves`], except that new intersections between two triangles flagged in `free`
+/// (one flag per triangle; empty: none) are accepted and join `tolerated`: the untangling
+/// of a tangled region rearranges that region freely while nothing outside it may come to
+/// cross it.
+pub fn apply_moves_within(
+    mesh: &mut TissueMesh,
+    vertex_triangles: &Csr,
+    proposed: &[Vec3],
+    tolerated: &mut Vec<[u32; 2]>,
+    free: &[bool],
+) -> GuardStats {
+    let is_free = |p: &[u32; 2]| !free.is_empty() && free[p[0] as usize] && free[p[1] as usize];
     let old = mesh.vertices.clone();
     let moved: Vec<u32> = (0..old.len() as u32)
         .filter(|&v| proposed[v as usize] != old[v as usize])
@@ -94,10 +109,15 @@ pub fn apply_moves(
     let mut halvings = vec![0u8; old.len()];
     loop {
         let found = index.crossings_involving(mesh, &check);
-        let new: Vec<[u32; 2]> = found
+        let (inside, new): (Vec<[u32; 2]>, Vec<[u32; 2]>) = found
             .into_iter()
             .filter(|p| tolerated.binary_search(p).is_err())
-            .collect();
+            .partition(is_free);
+        if !inside.is_empty() {
+            tolerated.extend(inside);
+            tolerated.sort_unstable();
+            tolerated.dedup();
+        }
         let flattened: Vec<u32> = check
             .iter()
             .copied()
@@ -221,6 +241,32 @@ mod tests {
         assert!(stats.rounds >= 1);
         assert_eq!(sphere.vertices[5], proposed[5]);
         assert_ne!(sphere.vertices[0], proposed[0]);
+    }
+
+    #[test]
+    fn a_move_that_flattens_a_triangle_is_shortened() {
+        let mut sphere = icosphere(2.0, [0.0; 3], 2, 2);
+        let topo = sphere.topology();
+        let t = topo.vertex_triangles.row(0)[0] as usize;
+        let tri = sphere.triangles[t];
+        let others: Vec<u32> = tri.iter().copied().filter(|&v| v != 0).collect();
+        let [a, b] = [others[0], others[1]].map(|v| sphere.vertices[v as usize]);
+        // Vertex 0 to the middle of the opposite edge of one of its triangles: flat.
+        let mut proposed = sphere.vertices.clone();
+        proposed[0] = scale(add(a, b), 0.5);
+        let mut tolerated = Vec::new();
+        let stats = apply_moves(
+            &mut sphere,
+            &topo.vertex_triangles,
+            &proposed,
+            &mut tolerated,
+        );
+        assert!(stats.rounds >= 1);
+        assert_ne!(sphere.vertices[0], proposed[0]);
+        for &u in topo.vertex_triangles.row(0) {
+            let r = shape_ratio(sphere.triangle_points(u as usize));
+            assert!(r >= SHAPE_FLOOR, "triangle {u}: shape ratio {r}");
+        }
     }
 
     #[test]
