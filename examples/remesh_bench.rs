@@ -75,12 +75,51 @@ fn line(name: &str, mesh: &TissueMesh) -> dracostem::Result<()> {
     Ok(())
 }
 
+/// Signed volume of every cell (ascending labels), by the divergence theorem.
+fn cell_volumes(mesh: &TissueMesh) -> std::collections::BTreeMap<u32, f64> {
+    let mut out = std::collections::BTreeMap::new();
+    let o = mesh.vertices.first().copied().unwrap_or([0.0; 3]);
+    for (t, &[a, b]) in mesh.triangle_cells.iter().enumerate() {
+        let [p, q, r] = mesh.triangle_points(t).map(|x| [x[0] - o[0], x[1] - o[1], x[2] - o[2]]);
+        let v = (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
+            + p[2] * (q[0] * r[1] - q[1] * r[0]))
+            / 6.0;
+        *out.entry(a).or_insert(0.0) += v;
+        if b != mesh.exterior {
+            *out.entry(b).or_insert(0.0) -= v;
+        }
+    }
+    out
+}
+
+/// Mean and largest relative change of the cell volumes.
+fn volume_change(before: &TissueMesh, after: &TissueMesh) -> (f64, f64) {
+    let (a, b) = (cell_volumes(before), cell_volumes(after));
+    let changes: Vec<f64> = a
+        .iter()
+        .map(|(c, v)| ((b.get(c).copied().unwrap_or(0.0) - v) / v).abs())
+        .collect();
+    let mean = changes.iter().sum::<f64>() / changes.len().max(1) as f64;
+    (mean, changes.iter().copied().fold(0.0, f64::max))
+}
+
 /// Triangles counted once per cell they bound (an inner wall triangle twice).
 fn cell_surface_triangles(mesh: &TissueMesh) -> f64 {
     mesh.triangle_cells
         .iter()
         .map(|c| if c[1] == mesh.exterior { 1.0 } else { 2.0 })
         .sum()
+}
+
+/// Process CPU seconds (all threads): a load-independent measure on a shared machine.
+fn cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 fn main() -> dracostem::Result<()> {
@@ -116,10 +155,12 @@ fn run(a: &Args) -> dracostem::Result<()> {
         iterations: a.iterations,
         ..RemeshOptions::new(l)
     };
+    let cpu = cpu_seconds();
     let (out, report) = remesh(&mesh, &[], &options)?;
+    let cpu = cpu_seconds() - cpu;
     line("remeshed", &out)?;
     println!(
-        "           remesh: {:.3} s (split {:.3}, collapse {:.3}, flip {:.3}, smooth {:.3}); \
+        "           remesh: {:.3} s wall, {cpu:.3} s CPU (split {:.3}, collapse {:.3}, flip {:.3}, smooth {:.3}); \
          {} splits, {} collapses, {} flips, {} moves; refused {} ({} crossing, {} fold, {} rule)",
         report.seconds,
         report.stage_seconds[0],
@@ -134,6 +175,13 @@ fn run(a: &Args) -> dracostem::Result<()> {
         report.rejected_crossing,
         report.rejected_fold,
         report.rejected_rule
+    );
+
+    let (mean, max) = volume_change(&mesh, &out);
+    println!(
+        "           cell volume change: mean {:.3} %, largest {:.3} %",
+        100.0 * mean,
+        100.0 * max
     );
 
     let mut flipped = out.clone();

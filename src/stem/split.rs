@@ -12,8 +12,10 @@
 //!   0, 1, 2 of `t`) then the middle one, all with `t`'s two labels and orientation.
 //! - The midpoint `fl((a + b) / 2)` lies in the bounding box of its edge; in exact
 //!   arithmetic the four children tile their parent, so no crossing can appear, and with
-//!   rounding a new one would need two walls closer than the rounding error of the
-//!   midpoint. [`split_triangles_checked`] verifies it with the exact check of
+//!   rounding a new one needs two triangles closer than the rounding error of the midpoint:
+//!   in practice triangles that touch without crossing (a vertex exactly in another
+//!   triangle's plane, which the exact check does not count), whose children may then
+//!   cross. [`split_triangles_checked`] verifies the result with the exact check of
 //!   [`crate::mesh::intersections`] for callers who need the proof.
 
 use rayon::prelude::*;
@@ -185,10 +187,14 @@ mod tests {
         let out = split_triangles_checked(&sphere).unwrap();
         assert!(crossing_triangle_pairs(&out).is_empty());
         assert_eq!(out, split_triangles(&sphere));
-        // A tangled input: the crossings of the output are children of crossing parents.
+        // A tangled input (vertices pulled through the sphere, jittered so that no vertex
+        // lies exactly in another triangle's plane): the crossings of the output are
+        // children of crossing parents.
         let mut tangled = icosphere(2.0, [0.0; 3], 2, 2);
+        let mut rng = crate::rng::Rng::new(3);
         for v in (0..tangled.vertices.len()).step_by(9) {
-            tangled.vertices[v] = tangled.vertices[v].map(|x| -0.8 * x);
+            let s = rng.uniform(-0.85, -0.75);
+            tangled.vertices[v] = tangled.vertices[v].map(|x| s * x + rng.uniform(-0.01, 0.01));
         }
         let parents: BTreeSet<[u32; 2]> = crossing_triangle_pairs(&tangled).into_iter().collect();
         assert!(!parents.is_empty());

@@ -10,10 +10,10 @@
 //! other's plane, decided by exact `orient3d`) settles most pairs before the full test.
 
 use crate::geometry::predicates::orient3d;
-use crate::geometry::vec::{Vec3, dot, norm, sub, triangle_cross};
+use crate::geometry::vec::{Vec3, add, cross, dot, norm, normalize, sub, triangle_cross};
 use crate::mesh::intersections::triangles_intersect;
 
-use super::grid::{Box3, Grid, bounding_box, contains, overlap, union};
+use super::grid::{Box3, BoxF, Grid, bounding_box, contains, narrow, overlap_f, union, widen};
 use super::work::Work;
 
 /// Why a checked operation was refused.
@@ -117,41 +117,65 @@ fn shape(p: &[Vec3; 3], reference: &Vec3, limits: &Limits) -> Result<(), Refusal
     Ok(())
 }
 
+/// A triangle with its vertex indices, positions and (unnormalised) normal.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tri {
+    v: [u32; 3],
+    p: [Vec3; 3],
+    n: Vec3,
+}
+
+impl Tri {
+    pub(crate) fn new(v: [u32; 3], p: [Vec3; 3]) -> Tri {
+        Tri {
+            v,
+            p,
+            n: triangle_cross(p[0], p[1], p[2]),
+        }
+    }
+}
+
 fn crossings(
     work: &Work,
     grid: &Grid,
     change: &Change,
     points: &[[Vec3; 3]],
 ) -> Result<(), Refusal> {
-    let boxes: Vec<Box3> = points.iter().map(|p| bounding_box(*p)).collect();
-    for i in 0..points.len() {
-        for j in i + 1..points.len() {
-            if overlap(&boxes[i], &boxes[j])
-                && intersect(change.new[i], points[i], change.new[j], points[j])
-            {
+    let tris: Vec<Tri> = (0..points.len())
+        .map(|i| Tri::new(change.new[i], points[i]))
+        .collect();
+    let boxes: Vec<BoxF> = points.iter().map(|p| narrow(&bounding_box(*p))).collect();
+    for i in 0..tris.len() {
+        for j in i + 1..tris.len() {
+            if overlap_f(&boxes[i], &boxes[j]) && intersect(&tris[i], &tris[j]) {
                 return Err(Refusal::Crossing);
             }
         }
     }
-    let all = boxes.iter().fold(boxes[0], |acc, b| union(&acc, b));
-    let mut near = Vec::new();
+    let all = boxes.iter().fold(widen(&boxes[0]), |acc, b| union(&acc, &widen(b)));
+    let mut near = Vec::with_capacity(64);
     grid.query(&all, &mut near);
-    for x in near {
-        if !work.talive[x as usize] || change.replaced.contains(&x) {
+    for e in near {
+        let x = e.t;
+        if change.replaced.contains(&x) {
             continue;
         }
-        let (xv, xp) = (work.tris[x as usize], work.points(x));
-        let xb = &grid.boxes[x as usize];
-        let new_hits = (0..points.len())
-            .filter(|&i| overlap(&boxes[i], xb) && intersect(change.new[i], points[i], xv, xp))
+        let mut hits = (0..tris.len()).filter(|&i| overlap_f(&boxes[i], &e.b));
+        let Some(first) = hits.next() else {
+            continue;
+        };
+        let other = Tri::new(work.tris[x as usize], work.points(x));
+        let new_hits = std::iter::once(first)
+            .chain(hits)
+            .filter(|&i| intersect(&tris[i], &other))
             .count();
         if new_hits > 0 {
             let old_hits = change
                 .replaced
                 .iter()
                 .filter(|&&t| {
-                    overlap(&grid.boxes[t as usize], xb)
-                        && intersect(work.tris[t as usize], work.points(t), xv, xp)
+                    overlap_f(&grid.box_of(t), &e.b)
+                        && intersect(&Tri::new(work.tris[t as usize], work.points(t)), &other)
                 })
                 .count();
             if new_hits > old_hits {
@@ -166,22 +190,22 @@ fn crossings(
 /// separating plane with a safety margin ([`plane_separated`]), then the exact test that
 /// the vertices of one triangle it does not share with the other lie strictly on one side
 /// of the other's plane. Either way the answer is the exact test's.
-pub(crate) fn intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
-    if plane_separated(tv, t, uv, u) || separated(tv, t, uv, u) || separated(uv, u, tv, t) {
+pub(crate) fn intersect(t: &Tri, u: &Tri) -> bool {
+    if plane_separated(t, u) || separated(t, u) || separated(u, t) {
         return false;
     }
-    triangles_intersect(tv, t, uv, u)
+    triangles_intersect(t.v, t.p, u.v, u.p)
 }
 
 /// Whether the vertices of `u` not shared with `t` are strictly on one side of `t`'s
-/// plane (and there is at least one).
-fn separated(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
+/// plane (and there is at least one), by exact orientations.
+fn separated(t: &Tri, u: &Tri) -> bool {
     let mut side = 0.0f64;
     for k in 0..3 {
-        if tv.contains(&uv[k]) {
+        if t.v.contains(&u.v[k]) {
             continue;
         }
-        let s = orient3d(t[0], t[1], t[2], u[k]);
+        let s = orient3d(t.p[0], t.p[1], t.p[2], u.p[k]);
         if s == 0.0 || (side != 0.0 && (s > 0.0) != (side > 0.0)) {
             return false;
         }
@@ -194,150 +218,130 @@ fn separated(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
 /// (a few ulps of |x − o|·|m|), far below any geometric feature of a mesh.
 const SIDE_MARGIN: f64 = 1e-10;
 
+/// A plane through `o` with normal `m` for the side tests.
+struct Plane {
+    o: Vec3,
+    m: Vec3,
+    mm: f64,
+}
+
+impl Plane {
+    fn new(o: Vec3, m: Vec3) -> Plane {
+        Plane { o, m, mm: dot(m, m) }
+    }
+
+    /// The side of `x` (1, −1), or 0 within the margin [`SIDE_MARGIN`] · |x − o| · |m|.
+    fn side(&self, x: Vec3) -> i32 {
+        let d = sub(x, self.o);
+        let v = dot(d, self.m);
+        if v * v <= SIDE_MARGIN * SIDE_MARGIN * dot(d, d) * self.mm {
+            0
+        } else if v > 0.0 {
+            1
+        } else {
+            -1
+        }
+    }
+
+    /// The value of `x` and its margin.
+    fn value(&self, x: Vec3) -> (f64, f64) {
+        let d = sub(x, self.o);
+        (dot(d, self.m), SIDE_MARGIN * (dot(d, d) * self.mm).sqrt())
+    }
+
+    /// Whether every point of `q` is strictly on one side.
+    fn one_side(&self, q: &[Vec3]) -> bool {
+        let s = self.side(q[0]);
+        s != 0 && q[1..].iter().all(|&x| self.side(x) == s)
+    }
+
+    /// Whether every point of `p` is strictly on one side and every point of `q` on the
+    /// other.
+    fn opposite(&self, p: &[Vec3], q: &[Vec3]) -> bool {
+        let s = self.side(p[0]);
+        s != 0 && p[1..].iter().all(|&x| self.side(x) == s) && q.iter().all(|&x| self.side(x) == -s)
+    }
+
+    /// Whether the values of `t` and `u` lie in two ranges apart by more than the
+    /// margins.
+    fn apart(&self, t: &[Vec3; 3], u: &[Vec3; 3]) -> bool {
+        let range = |x: &[Vec3; 3]| {
+            let (mut lo, mut hi, mut margin) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+            for &p in x {
+                let (v, m) = self.value(p);
+                lo = lo.min(v);
+                hi = hi.max(v);
+                margin = margin.max(m);
+            }
+            (lo, hi, margin)
+        };
+        let (tl, th, tm) = range(t);
+        let (ul, uh, um) = range(u);
+        th + tm + um < ul || uh + tm + um < tl
+    }
+}
+
 /// A floating-point proof that two triangles do not intersect in the sense of
 /// [`triangles_intersect`]: a plane through a point `o` with normal `m` such that the
 /// vertices of `t` not shared with `u` are on one side and those of `u` on the other, each
 /// by more than [`SIDE_MARGIN`] · |x − o| · |m| (so the computed signs are the exact ones).
 /// With no shared vertex the two sides may be any two disjoint ranges; with shared ones the
-/// plane passes through a shared vertex. Candidate normals: the two triangle normals (the
-/// non-coplanar case) and in-plane directions (the flat walls where orientations are zero
-/// or nearly): the triangles' edge normals (no shared vertex), the bisectors of the gaps of
-/// a fan (one shared vertex), the perpendicular of the common edge (two).
-fn plane_separated(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
-    let nt = triangle_cross(t[0], t[1], t[2]);
-    let nu = triangle_cross(u[0], u[1], u[2]);
-    let shared: Vec<(usize, usize)> = (0..3)
-        .filter_map(|i| (0..3).find(|&j| uv[j] == tv[i]).map(|j| (i, j)))
-        .collect();
-    let plane = if dot(nt, nu) >= 0.0 {
-        add3(nt, nu)
+/// plane passes through a shared vertex, or it is one triangle's plane and the other's
+/// unshared vertices are strictly on one side (as [`separated`]). Candidate normals: the
+/// two triangle normals (the non-coplanar case) and in-plane directions (the flat walls
+/// where orientations are zero or nearly): the triangles' edge normals (no shared vertex),
+/// the bisectors of the gaps of a fan (one shared vertex), the perpendicular of the common
+/// edge (two).
+fn plane_separated(t: &Tri, u: &Tri) -> bool {
+    let mut shared = [(0usize, 0usize); 3];
+    let mut count = 0;
+    for i in 0..3 {
+        if let Some(j) = (0..3).find(|&j| u.v[j] == t.v[i]) {
+            shared[count] = (i, j);
+            count += 1;
+        }
+    }
+    let (tp, up) = (&t.p, &u.p);
+    let flat = if dot(t.n, u.n) >= 0.0 {
+        add(t.n, u.n)
     } else {
-        sub(nt, nu)
+        sub(t.n, u.n)
     };
-    match shared.len() {
+    match count {
         0 => {
-            let o = t[0];
-            let mut normals = vec![nt, nu];
-            for k in 0..3 {
-                normals.push(cross3(sub(t[(k + 1) % 3], t[k]), nt));
-                normals.push(cross3(sub(u[(k + 1) % 3], u[k]), nu));
+            if Plane::new(tp[0], t.n).apart(tp, up) || Plane::new(up[0], u.n).apart(tp, up) {
+                return true;
             }
-            normals.iter().any(|&m| ranges_apart(o, m, &t, &u))
+            (0..3).any(|k| {
+                Plane::new(tp[k], cross(sub(tp[(k + 1) % 3], tp[k]), t.n)).apart(tp, up)
+                    || Plane::new(up[k], cross(sub(up[(k + 1) % 3], up[k]), u.n)).apart(tp, up)
+            })
         }
         1 => {
             let (i, j) = shared[0];
-            let o = t[i];
-            let tt = [t[(i + 1) % 3], t[(i + 2) % 3]];
-            let uu = [u[(j + 1) % 3], u[(j + 2) % 3]];
-            let dir = |x: Vec3| {
-                let d = sub(x, o);
-                let n = norm(d);
-                if n > 0.0 {
-                    [d[0] / n, d[1] / n, d[2] / n]
-                } else {
-                    d
-                }
-            };
-            if one_side(o, nt, &uu) || one_side(o, nu, &tt) {
+            let o = tp[i];
+            let tt = [tp[(i + 1) % 3], tp[(i + 2) % 3]];
+            let uu = [up[(j + 1) % 3], up[(j + 2) % 3]];
+            if Plane::new(o, t.n).one_side(&uu) || Plane::new(o, u.n).one_side(&tt) {
                 return true;
             }
-            tt.iter().any(|&a| {
-                uu.iter()
-                    .any(|&b| opposite(o, cross3(add3(dir(a), dir(b)), plane), &tt, &uu))
-            })
+            let dir = |x: Vec3| normalize(sub(x, o));
+            let (ta, tb, ua, ub) = (dir(tt[0]), dir(tt[1]), dir(uu[0]), dir(uu[1]));
+            [(ta, ua), (ta, ub), (tb, ua), (tb, ub)]
+                .iter()
+                .any(|&(a, b)| Plane::new(o, cross(add(a, b), flat)).opposite(&tt, &uu))
         }
         2 => {
-            let k = (0..3).find(|&k| !uv.contains(&tv[k])).unwrap_or(0);
-            let l = (0..3).find(|&l| !tv.contains(&uv[l])).unwrap_or(0);
-            let (a, b) = (t[(k + 1) % 3], t[(k + 2) % 3]);
-            if one_side(a, nt, &[u[l]]) || one_side(a, nu, &[t[k]]) {
+            let k = (0..3).find(|&k| !u.v.contains(&t.v[k])).unwrap_or(0);
+            let l = (0..3).find(|&l| !t.v.contains(&u.v[l])).unwrap_or(0);
+            let (a, b) = (tp[(k + 1) % 3], tp[(k + 2) % 3]);
+            if Plane::new(a, t.n).one_side(&[up[l]]) || Plane::new(a, u.n).one_side(&[tp[k]]) {
                 return true;
             }
-            let m = cross3(sub(b, a), plane);
-            opposite(a, m, &[t[k]], &[u[l]])
+            Plane::new(a, cross(sub(b, a), flat)).opposite(&[tp[k]], &[up[l]])
         }
         _ => false,
     }
-}
-
-/// Whether every point of `p` is below −margin and every point of `q` above +margin
-/// (or the reverse) on the plane through `o` with normal `m`.
-fn opposite(o: Vec3, m: Vec3, p: &[Vec3], q: &[Vec3]) -> bool {
-    let mn = norm(m);
-    if !(mn > 0.0) {
-        return false;
-    }
-    let side = |x: &Vec3| {
-        let d = sub(*x, o);
-        let v = dot(d, m);
-        let margin = SIDE_MARGIN * norm(d) * mn;
-        if v > margin {
-            1
-        } else if v < -margin {
-            -1
-        } else {
-            0
-        }
-    };
-    let sp = side(&p[0]);
-    sp != 0 && p.iter().all(|x| side(x) == sp) && q.iter().all(|x| side(x) == -sp)
-}
-
-/// Whether every point of `q` is strictly (beyond the margin) on one side of the plane
-/// through `o` with normal `m`: then a triangle of that plane sharing the rest of its
-/// vertices with `q`'s triangle does not meet it (see [`separated`]).
-fn one_side(o: Vec3, m: Vec3, q: &[Vec3]) -> bool {
-    let mn = norm(m);
-    if !(mn > 0.0) {
-        return false;
-    }
-    let side = |x: &Vec3| {
-        let d = sub(*x, o);
-        let v = dot(d, m);
-        let margin = SIDE_MARGIN * norm(d) * mn;
-        if v > margin {
-            1
-        } else if v < -margin {
-            -1
-        } else {
-            0
-        }
-    };
-    let s0 = side(&q[0]);
-    s0 != 0 && q.iter().all(|x| side(x) == s0)
-}
-
-/// Whether the values of `t`'s and `u`'s vertices on the plane through `o` with normal
-/// `m` lie in two ranges apart by more than the margin.
-fn ranges_apart(o: Vec3, m: Vec3, t: &[Vec3; 3], u: &[Vec3; 3]) -> bool {
-    let mn = norm(m);
-    if !(mn > 0.0) {
-        return false;
-    }
-    let range = |x: &[Vec3; 3]| {
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        let mut margin = 0.0f64;
-        for p in x {
-            let d = sub(*p, o);
-            let v = dot(d, m);
-            lo = lo.min(v);
-            hi = hi.max(v);
-            margin = margin.max(SIDE_MARGIN * norm(d) * mn);
-        }
-        (lo, hi, margin)
-    };
-    let (tl, th, tm) = range(t);
-    let (ul, uh, um) = range(u);
-    th + tm + um < ul || uh + tm + um < tl
-}
-
-fn add3(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn cross3(a: Vec3, b: Vec3) -> Vec3 {
-    crate::geometry::vec::cross(a, b)
 }
 
 #[cfg(test)]
@@ -377,7 +381,9 @@ mod tests {
                 }
             }
             let exact = triangles_intersect([0, 1, 2], t, uv, u);
-            assert_eq!(intersect([0, 1, 2], t, uv, u), exact, "case {i}");
+            let (a, b) = (Tri::new([0, 1, 2], t), Tri::new(uv, u));
+            assert_eq!(intersect(&a, &b), exact, "case {i}");
+            assert_eq!(intersect(&b, &a), exact, "case {i} swapped");
             hits += usize::from(exact);
         }
         assert!(hits > 100, "{hits}");

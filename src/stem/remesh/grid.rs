@@ -2,16 +2,18 @@
 //! uniform cells (for the local crossing checks), and the claims that make a batch of
 //! operations independent.
 //!
-//! - Every live triangle is registered in every cell its current bounding box overlaps.
-//!   A triangle that shrinks or moves keeps its old registrations (a query filters by the
-//!   current box), and a query reports each triangle once: in the cell of the lower corner
-//!   of the intersection of the query box and the triangle's box, which both overlap.
+//! - Every live triangle has one entry — its index and its current bounding box, rounded
+//!   outwards to `f32` — in every cell that box overlaps; editing a triangle updates its
+//!   entries, removing it removes them, so a query reads cell lists only (no random access
+//!   to per-triangle arrays). A query reports each triangle once: in the cell of the lower
+//!   corner of the intersection of the query box and the triangle's box.
 //! - Claims ([`Grid::color`]): each candidate operation claims the cells of a box that
 //!   holds everything it reads or writes (its old and new triangles, the vertices whose
 //!   neighbourhood it uses); candidates taken in priority order get the lowest colour not
-//!   claimed in any of their cells. Operations of one colour have disjoint boxes, so they
-//!   can be checked in parallel against the same mesh and applied in any order: the new
-//!   triangles of one cannot meet the old or new ones of another.
+//!   claimed in any of their cells (128 colours, two 64-bit masks per cell). Operations of
+//!   one colour have disjoint boxes, so they can be checked in parallel against the same
+//!   mesh and applied in any order: the new triangles of one cannot meet the old or new
+//!   ones of another.
 //! - Cells hold lists in a compact slot array; the dense cell → slot map is capped at
 //!   [`MAX_CELLS`] cells by enlarging the cell size.
 
@@ -19,6 +21,9 @@ use crate::geometry::vec::Vec3;
 
 /// An axis-aligned box `[min, max]`.
 pub(crate) type Box3 = [Vec3; 2];
+
+/// A box with `f32` corners rounded outwards (it contains the `f64` box it stands for).
+pub(crate) type BoxF = [[f32; 3]; 2];
 
 /// The largest number of cells of the dense cell → slot map.
 pub(crate) const MAX_CELLS: usize = 1 << 23;
@@ -28,6 +33,15 @@ pub(crate) const NO_COLOR: u8 = u8::MAX;
 
 const NO_SLOT: u32 = u32::MAX;
 
+/// One triangle in one cell.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Entry {
+    /// The triangle.
+    pub t: u32,
+    /// Its current box.
+    pub b: BoxF,
+}
+
 /// The grid (see the module documentation).
 #[derive(Debug, Clone)]
 pub(crate) struct Grid {
@@ -35,10 +49,10 @@ pub(crate) struct Grid {
     inv_cell: f64,
     dims: [usize; 3],
     slot_of: Vec<u32>,
-    slots: Vec<Vec<u32>>,
+    slots: Vec<Vec<Entry>>,
     claims: Vec<[u64; 2]>,
-    /// The current bounding box of every triangle registered so far.
-    pub boxes: Vec<Box3>,
+    /// The current box of every triangle registered so far (all-NaN when not registered).
+    boxes: Vec<BoxF>,
 }
 
 impl Grid {
@@ -74,6 +88,10 @@ impl Grid {
         ]
     }
 
+    fn range_f(&self, b: &BoxF) -> [[usize; 3]; 2] {
+        self.range(&widen(b))
+    }
+
     fn key(&self, c: [usize; 3]) -> usize {
         c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
     }
@@ -87,67 +105,86 @@ impl Grid {
         self.slot_of[key] as usize
     }
 
-    /// Registers triangle `t` with box `b` (a new triangle, or a re-registration after
-    /// [`Grid::clear`]).
+    /// Registers new triangle `t` with box `b`.
     pub fn insert(&mut self, t: u32, b: Box3) {
         if self.boxes.len() <= t as usize {
-            self.boxes.resize(t as usize + 1, [[0.0; 3]; 2]);
+            self.boxes.resize(t as usize + 1, [[f32::NAN; 3]; 2]);
         }
-        self.boxes[t as usize] = b;
-        let [lo, hi] = self.range(&b);
+        let bf = narrow(&b);
+        self.boxes[t as usize] = bf;
+        let [lo, hi] = self.range_f(&bf);
         for_cells(lo, hi, None, |c| {
             let s = self.slot_mut(self.key(c));
-            self.slots[s].push(t);
+            self.slots[s].push(Entry { t, b: bf });
         });
     }
 
-    /// Gives triangle `t` its new box `b`: registered in the cells of `b` it was not in.
+    /// Gives registered triangle `t` its new box `b`.
     pub fn update(&mut self, t: u32, b: Box3) {
-        let old = self.range(&self.boxes[t as usize]);
-        self.boxes[t as usize] = b;
-        let [lo, hi] = self.range(&b);
-        for_cells(lo, hi, Some(old), |c| {
+        let bf = narrow(&b);
+        let old = self.range_f(&self.boxes[t as usize]);
+        let new = self.range_f(&bf);
+        self.boxes[t as usize] = bf;
+        for_cells(old[0], old[1], None, |c| {
+            let s = self.slot_of[self.key(c)] as usize;
+            let list = &mut self.slots[s];
+            if let Some(i) = list.iter().position(|e| e.t == t) {
+                if inside(c, new) {
+                    list[i].b = bf;
+                } else {
+                    list.swap_remove(i);
+                }
+            }
+        });
+        for_cells(new[0], new[1], Some(old), |c| {
             let s = self.slot_mut(self.key(c));
-            self.slots[s].push(t);
+            self.slots[s].push(Entry { t, b: bf });
         });
     }
 
-    /// Forgets every registration (the boxes stay until re-inserted).
-    pub fn clear(&mut self) {
-        for s in &mut self.slots {
-            s.clear();
-        }
+    /// Unregisters triangle `t`.
+    pub fn remove(&mut self, t: u32) {
+        let [lo, hi] = self.range_f(&self.boxes[t as usize]);
+        for_cells(lo, hi, None, |c| {
+            let s = self.slot_of[self.key(c)] as usize;
+            let list = &mut self.slots[s];
+            if let Some(i) = list.iter().position(|e| e.t == t) {
+                list.swap_remove(i);
+            }
+        });
+        self.boxes[t as usize] = [[f32::NAN; 3]; 2];
     }
 
-    /// Appends to `out` every registered triangle whose current box overlaps `q`, once.
-    pub fn query(&self, q: &Box3, out: &mut Vec<u32>) {
+    /// Appends to `out` every registered triangle whose box overlaps `q`, once, with
+    /// its box.
+    pub fn query(&self, q: &Box3, out: &mut Vec<Entry>) {
         let [lo, hi] = self.range(q);
+        let qf = narrow(q);
         for_cells(lo, hi, None, |c| {
             let slot = self.slot_of[self.key(c)];
             if slot == NO_SLOT {
                 return;
             }
-            super::check::STATS[4].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            super::check::STATS[5].fetch_add(
-                self.slots[slot as usize].len(),
-                std::sync::atomic::Ordering::Relaxed,
-            );
-            for &t in &self.slots[slot as usize] {
-                let b = &self.boxes[t as usize];
-                if !overlap(b, q) {
+            for e in &self.slots[slot as usize] {
+                if !overlap_f(&e.b, &qf) {
                     continue;
                 }
-                let corner = [0, 1, 2].map(|a| self.index(b[0][a].max(q[0][a]), a));
+                let corner = [0, 1, 2].map(|a| self.index(f64::from(e.b[0][a]).max(q[0][a]), a));
                 if corner == c {
-                    out.push(t);
+                    out.push(*e);
                 }
             }
         });
     }
 
+    /// The registered box of triangle `t`.
+    pub fn box_of(&self, t: u32) -> BoxF {
+        self.boxes[t as usize]
+    }
+
     /// Colours candidate boxes in order (see the module documentation): the colour of
-    /// each, or [`NO_COLOR`] for a missing box or when all 128 colours (two 64-bit masks per cell) are taken. Returns the
-    /// colours and the number of colours used.
+    /// each, or [`NO_COLOR`] for a missing box or when all 128 colours are taken. Returns
+    /// the colours and the number of colours used.
     pub fn color(&mut self, boxes: &[Option<Box3>]) -> (Vec<u8>, usize) {
         let mut touched: Vec<u32> = Vec::new();
         let mut colors = Vec::with_capacity(boxes.len());
@@ -191,6 +228,57 @@ impl Grid {
     }
 }
 
+/// Whether cell `c` is in the cell range `r`.
+fn inside(c: [usize; 3], r: [[usize; 3]; 2]) -> bool {
+    (0..3).all(|a| r[0][a] <= c[a] && c[a] <= r[1][a])
+}
+
+/// The smallest `f32` box containing `b`.
+pub(crate) fn narrow(b: &Box3) -> BoxF {
+    [b[0].map(down), b[1].map(up)]
+}
+
+/// `b` in `f64`.
+pub(crate) fn widen(b: &BoxF) -> Box3 {
+    [b[0].map(f64::from), b[1].map(f64::from)]
+}
+
+/// The largest `f32` not above `x`.
+fn down(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) > x { -next_up(-f) } else { f }
+}
+
+/// The smallest `f32` not below `x`.
+fn up(x: f64) -> f32 {
+    let f = x as f32;
+    if f64::from(f) < x { next_up(f) } else { f }
+}
+
+/// The next `f32` towards +∞ (for finite values).
+fn next_up(f: f32) -> f32 {
+    if !f.is_finite() {
+        f
+    } else if f == 0.0 {
+        f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
+    }
+}
+
+/// Whether two closed `f32` boxes intersect.
+pub(crate) fn overlap_f(a: &BoxF, b: &BoxF) -> bool {
+    // Branch-free: this runs for every entry of every queried cell.
+    (a[0][0] <= b[1][0])
+        & (b[0][0] <= a[1][0])
+        & (a[0][1] <= b[1][1])
+        & (b[0][1] <= a[1][1])
+        & (a[0][2] <= b[1][2])
+        & (b[0][2] <= a[1][2])
+}
+
 /// Calls `f` on every cell of `[lo, hi]` not in `skip`.
 fn for_cells(
     lo: [usize; 3],
@@ -214,6 +302,7 @@ fn for_cells(
 }
 
 /// Whether two closed boxes intersect.
+#[allow(dead_code)]
 pub(crate) fn overlap(a: &Box3, b: &Box3) -> bool {
     (0..3).all(|k| a[0][k] <= b[1][k] && b[0][k] <= a[1][k])
 }
@@ -247,27 +336,39 @@ pub(crate) fn union(a: &Box3, b: &Box3) -> Box3 {
 mod tests {
     use super::*;
 
+    fn found(g: &Grid, q: Box3) -> Vec<u32> {
+        let mut out = Vec::new();
+        g.query(&q, &mut out);
+        let mut ts: Vec<u32> = out.iter().map(|e| e.t).collect();
+        ts.sort_unstable();
+        ts
+    }
+
     #[test]
     fn queries_report_each_overlapping_triangle_once() {
         let mut g = Grid::new([[0.0; 3], [10.0; 3]], 1.0);
         g.insert(0, [[0.5; 3], [3.5; 3]]);
         g.insert(1, [[6.0; 3], [7.0; 3]]);
-        let mut out = Vec::new();
-        g.query(&[[1.0; 3], [6.5; 3]], &mut out);
-        out.sort_unstable();
-        assert_eq!(out, vec![0, 1]);
-        out.clear();
-        g.query(&[[4.0; 3], [5.0; 3]], &mut out);
-        assert!(out.is_empty());
+        assert_eq!(found(&g, [[1.0; 3], [6.5; 3]]), vec![0, 1]);
+        assert!(found(&g, [[4.0; 3], [5.0; 3]]).is_empty());
         // Moving triangle 0 away: found at its new place only, once.
         g.update(0, [[8.0; 3], [9.5; 3]]);
-        out.clear();
-        g.query(&[[0.0; 3], [10.0; 3]], &mut out);
-        out.sort_unstable();
-        assert_eq!(out, vec![0, 1]);
-        out.clear();
-        g.query(&[[0.0; 3], [2.0; 3]], &mut out);
-        assert!(out.is_empty());
+        assert_eq!(found(&g, [[0.0; 3], [10.0; 3]]), vec![0, 1]);
+        assert!(found(&g, [[0.0; 3], [2.0; 3]]).is_empty());
+        // Shrinking in place, then removing.
+        g.update(0, [[8.0; 3], [8.2; 3]]);
+        assert!(found(&g, [[9.0; 3], [9.5; 3]]).is_empty());
+        assert_eq!(found(&g, [[8.1; 3], [8.15; 3]]), vec![0]);
+        g.remove(0);
+        assert_eq!(found(&g, [[0.0; 3], [10.0; 3]]), vec![1]);
+    }
+
+    #[test]
+    fn f32_boxes_contain_their_f64_boxes() {
+        for x in [0.1, -0.1, 1e-30, -3.3e5, 7.0, 1.0 / 3.0] {
+            let b = narrow(&[[x; 3], [x; 3]]);
+            assert!(f64::from(b[0][0]) <= x && x <= f64::from(b[1][0]), "{x}");
+        }
     }
 
     #[test]

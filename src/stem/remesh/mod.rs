@@ -79,6 +79,12 @@ pub struct RemeshOptions {
     pub min_collapse_angle_deg: f64,
     /// Tangential smoothing steps per iteration (default 1).
     pub smoothing_steps: usize,
+    /// Whether an edge between two vertices of the same kind collapses to its midpoint
+    /// (default true: better shapes, and it reaches the target count) rather than to one of
+    /// its ends (keeps every vertex on the input surface: on curved walls repeated midpoint
+    /// collapses cut inwards; on DRACO meshes either way changes cell volumes by about
+    /// 0.1 % on average).
+    pub collapse_to_midpoint: bool,
     /// Energy and admissibility limits of the flip stage (default [`FlipEnergy::default`],
     /// the reference's STEM flip energy).
     pub flip_energy: FlipEnergy,
@@ -94,6 +100,7 @@ impl RemeshOptions {
             max_normal_change_deg: 45.0,
             min_collapse_angle_deg: 15.0,
             smoothing_steps: 1,
+            collapse_to_midpoint: true,
             flip_energy: FlipEnergy::default(),
         }
     }
@@ -247,6 +254,7 @@ fn params(options: &RemeshOptions) -> Params {
         },
         min_sine: options.min_collapse_angle_deg.to_radians().sin(),
         min_move: MIN_MOVE * l,
+        midpoint_collapse: options.collapse_to_midpoint,
         ..flip_params(&options.flip_energy, 3f64.sqrt() / 4.0 * l * l)
     }
 }
@@ -268,6 +276,7 @@ pub(crate) fn flip_params(energy: &FlipEnergy, mean_area: f64) -> Params {
         energy: energy.clone(),
         mean_area,
         min_move: 0.0,
+        midpoint_collapse: false,
     }
 }
 
@@ -279,18 +288,12 @@ pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
         bounds[1][a] += cell;
     }
     let mut grid = Grid::new(bounds, cell);
-    refresh(work, &mut grid);
-    grid
-}
-
-/// Re-registers every live triangle (drops the stale registrations).
-pub(crate) fn refresh(work: &Work, grid: &mut Grid) {
-    grid.clear();
     for t in 0..work.tris.len() as u32 {
         if work.talive[t as usize] {
             grid.insert(t, bounding_box(work.points(t)));
         }
     }
+    grid
 }
 
 /// Rounds per stage: enough for every chain of follow-ups in practice.
@@ -309,14 +312,12 @@ fn iteration(
 ) {
     let timer = Instant::now();
     let t = split_stage(work, grid, p);
-    refresh(work, grid);
     report.splits += t.applied;
     report.count(&t);
     report.stage_seconds[0] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
     let t = collapse_stage(work, grid, p);
-    refresh(work, grid);
     report.collapses += t.applied;
     report.count(&t);
     report.stage_seconds[1] += timer.elapsed().as_secs_f64();

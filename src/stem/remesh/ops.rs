@@ -51,6 +51,8 @@ pub(crate) struct Params {
     pub mean_area: f64,
     /// Smoothing moves shorter than this are skipped.
     pub min_move: f64,
+    /// Whether two vertices of the same kind meet at their midpoint (else at one of them).
+    pub midpoint_collapse: bool,
 }
 
 /// What the evaluation of an operation decided.
@@ -224,7 +226,7 @@ pub(crate) fn eval_collapse(
     }
     let mut tries: Vec<(u32, u32, Vec3)> = Vec::with_capacity(3);
     let (ra, rb) = (removable(work, a, b), removable(work, b, a));
-    if ra && rb && work.kind[a as usize] == work.kind[b as usize] {
+    if p.midpoint_collapse && ra && rb && work.kind[a as usize] == work.kind[b as usize] {
         tries.push((b, a, midpoint(pa, pb)));
     }
     if rb {
@@ -366,6 +368,7 @@ pub(crate) fn apply_collapse(
     let CollapsePlan { u, v, at, removed } = plan;
     for &t in &removed {
         work.kill_triangle(t);
+        grid.remove(t);
     }
     let star = std::mem::take(&mut work.vtris[u as usize]);
     for t in star {
@@ -478,7 +481,6 @@ fn flip_delta(
         let after = f64::from(edges + change - target);
         dv += after * after - before * before;
     }
-    let ecc = |t: [[Vec3; 3]; 2]| eccentricity(t[0]) + eccentricity(t[1]);
     let area = |t: [[Vec3; 3]; 2]| {
         t.iter()
             .map(|q| {
@@ -488,9 +490,13 @@ fn flip_delta(
             .sum::<f64>()
     };
     let norm_area = (4.0 * p.mean_area).powi(2).max(f64::MIN_POSITIVE);
-    e.valence * dv
-        + e.eccentricity * (ecc(new) - ecc(old))
-        + e.area * (area(new) - area(old)) / norm_area
+    let partial = e.valence * dv + e.area * (area(new) - area(old)) / norm_area;
+    // Two sine eccentricities in [0, 1] change their sum by at most 2.
+    if partial > 2.0 * e.eccentricity.abs() {
+        return partial;
+    }
+    let ecc = |t: [[Vec3; 3]; 2]| eccentricity(t[0]) + eccentricity(t[1]);
+    partial + e.eccentricity * (ecc(new) - ecc(old))
 }
 
 /// Evaluates the flip of (a, b); `Stale` when it would not lower the energy.
