@@ -128,8 +128,13 @@ fn coplanar_overlap(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
         ];
         s.iter().all(|&v| v > 0.0) || s.iter().all(|&v| v < 0.0)
     };
-    u2.iter().chain([centroid(u2)].iter()).any(|&p| inside(t2, p))
-        || t2.iter().chain([centroid(t2)].iter()).any(|&p| inside(u2, p))
+    u2.iter()
+        .chain([centroid(u2)].iter())
+        .any(|&p| inside(t2, p))
+        || t2
+            .iter()
+            .chain([centroid(t2)].iter())
+            .any(|&p| inside(u2, p))
 }
 
 /// A uniform grid over a bounding box with cells about the mean edge length.

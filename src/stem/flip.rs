@@ -126,7 +126,8 @@ pub fn try_flip_edges(
     let (mean_area, mean_edge) = mean_sizes(mesh);
     let mut grid = crate::stem::remesh::new_grid(&work, mean_edge);
     let params = crate::stem::remesh::flip_params(energy, mean_area);
-    let tally = crate::stem::remesh::flip_stage(&mut work, &mut grid, &params, passes);
+    let candidates = work.edges();
+    let tally = crate::stem::remesh::flip_stage(&mut work, &mut grid, &params, candidates, passes);
     for t in 0..mesh.triangles.len() {
         mesh.triangles[t] = work.tris[t];
         mesh.triangle_cells[t] = work.cells[t];

@@ -26,6 +26,12 @@ pub(crate) struct Tally {
     pub rounds: usize,
 }
 
+/// Whether a refusal is by a rule of the operation itself (topology, shape), which is
+/// likely to hold again later, rather than by the geometry around it.
+pub(crate) fn by_rule(r: Refusal) -> bool {
+    matches!(r, Refusal::Topology | Refusal::Shape)
+}
+
 impl Tally {
     fn refuse(&mut self, r: Refusal) {
         self.refused[match r {
@@ -50,14 +56,15 @@ pub(crate) struct Stage<R, B, E, A> {
     pub apply: A,
 }
 
-/// Runs up to `max_rounds` rounds over `candidates` (see the module documentation).
+/// Runs up to `max_rounds` rounds over `candidates` (see the module documentation);
+/// returns the tally and the candidates refused by a rule ([`by_rule`]), ascending.
 pub(crate) fn run<K, P, R, B, E, A>(
     work: &mut Work,
     grid: &mut Grid,
     candidates: Vec<K>,
     max_rounds: usize,
     stage: &mut Stage<R, B, E, A>,
-) -> Tally
+) -> (Tally, Vec<K>)
 where
     K: Copy + Ord + Send + Sync,
     P: Send,
@@ -67,6 +74,7 @@ where
     A: FnMut(&mut Work, &mut Grid, P, &mut Vec<K>),
 {
     let mut tally = Tally::default();
+    let mut refused = Vec::new();
     let mut pending = candidates;
     while !pending.is_empty() && tally.rounds < max_rounds {
         tally.rounds += 1;
@@ -98,7 +106,12 @@ where
                         (stage.apply)(work, grid, plan, &mut next);
                     }
                     Outcome::Defer => next.push(ranked[i]),
-                    Outcome::Refuse(r) => tally.refuse(r),
+                    Outcome::Refuse(r) => {
+                        tally.refuse(r);
+                        if by_rule(r) {
+                            refused.push(ranked[i]);
+                        }
+                    }
                     Outcome::Stale => {}
                 }
             }
@@ -110,7 +123,9 @@ where
         );
         pending = next;
     }
-    tally
+    refused.par_sort_unstable();
+    refused.dedup();
+    (tally, refused)
 }
 
 /// The distinct candidates that still rank, in (rank, key) order.

@@ -186,6 +186,50 @@ fn crossings(
     Ok(())
 }
 
+/// The pairs (t, u), t < u, of intersecting live triangles where t or u is in `changed`
+/// (`is_changed` flags the same triangles), sorted: the bulk check after a step that
+/// moved many triangles at once. The grid must hold every live triangle's current box.
+pub(crate) fn crossing_pairs(
+    work: &Work,
+    grid: &Grid,
+    changed: &[u32],
+    is_changed: &[bool],
+) -> Vec<[u32; 2]> {
+    use rayon::prelude::*;
+    let mut pairs: Vec<[u32; 2]> = changed
+        .par_iter()
+        .flat_map_iter(|&t| {
+            let tri = Tri::new(work.tris[t as usize], work.points(t));
+            let mut near = Vec::with_capacity(64);
+            grid.query(&widen(&grid.box_of(t)), &mut near);
+            near.into_iter()
+                .filter(move |e| e.t != t && !(is_changed[e.t as usize] && e.t < t))
+                .filter(move |e| {
+                    intersect(&tri, &Tri::new(work.tris[e.t as usize], work.points(e.t)))
+                })
+                .map(move |e| [t.min(e.t), t.max(e.t)])
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// Whether triangles `t` and `u` of `work` intersect with vertex positions `pos`.
+pub(crate) fn pair_intersects(work: &Work, pos: &[Vec3], t: u32, u: u32) -> bool {
+    let tri = |x: u32| {
+        let v = work.tris[x as usize];
+        Tri::new(v, v.map(|i| pos[i as usize]))
+    };
+    intersect(&tri(t), &tri(u))
+}
+
+/// Whether new triangle `p` (positions, reference unit normal) is neither degenerate nor
+/// turned by more than the limit.
+pub(crate) fn shape_ok(p: &[Vec3; 3], reference: &Vec3, limits: &Limits) -> bool {
+    shape(p, reference, limits).is_ok()
+}
+
 /// [`triangles_intersect`] behind two filters that prove disjointness: a floating-point
 /// separating plane with a safety margin ([`plane_separated`]), then the exact test that
 /// the vertices of one triangle it does not share with the other lie strictly on one side

@@ -25,7 +25,7 @@ pub(crate) type Box3 = [Vec3; 2];
 /// A box with `f32` corners rounded outwards (it contains the `f64` box it stands for).
 pub(crate) type BoxF = [[f32; 3]; 2];
 
-/// The largest number of cells of the dense cell → slot map.
+/// The largest number of cells of the dense cell → slot map (keys fit in `u32`).
 pub(crate) const MAX_CELLS: usize = 1 << 23;
 
 /// "Not coloured in this round" (overflow).
@@ -49,6 +49,7 @@ pub(crate) struct Grid {
     inv_cell: f64,
     dims: [usize; 3],
     slot_of: Vec<u32>,
+    slot_keys: Vec<u32>,
     slots: Vec<Vec<Entry>>,
     claims: Vec<[u64; 2]>,
     /// The current box of every triangle registered so far (all-NaN when not registered).
@@ -71,6 +72,7 @@ impl Grid {
             inv_cell: 1.0 / cell,
             dims,
             slot_of: vec![NO_SLOT; dims.iter().product()],
+            slot_keys: Vec::new(),
             slots: Vec::new(),
             claims: Vec::new(),
             boxes: Vec::new(),
@@ -99,10 +101,55 @@ impl Grid {
     fn slot_mut(&mut self, key: usize) -> usize {
         if self.slot_of[key] == NO_SLOT {
             self.slot_of[key] = self.slots.len() as u32;
+            self.slot_keys.push(key as u32);
             self.slots.push(Vec::new());
             self.claims.push([0; 2]);
         }
         self.slot_of[key] as usize
+    }
+
+    /// Registers exactly the triangles with a box in `boxes` (index = triangle), forgetting
+    /// every other registration; built in parallel, each cell's entries in triangle order.
+    pub fn rebuild(&mut self, boxes: &[Option<Box3>]) {
+        use rayon::prelude::*;
+        let narrow_boxes: Vec<Option<BoxF>> = boxes.par_iter().map(|b| b.map(|b| narrow(&b))).collect();
+        let mut keyed: Vec<(u32, u32)> = narrow_boxes
+            .par_iter()
+            .enumerate()
+            .filter_map(|(t, b)| b.map(|b| (t as u32, b)))
+            .flat_map_iter(|(t, b)| {
+                let [lo, hi] = self.range_f(&b);
+                let mut keys = Vec::new();
+                for_cells(lo, hi, None, |c| keys.push((self.key(c) as u32, t)));
+                keys
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        for &s in &self.slot_keys {
+            self.slot_of[s as usize] = NO_SLOT;
+        }
+        self.slot_keys.clear();
+        self.slots.clear();
+        self.claims.clear();
+        for group in keyed.chunk_by(|x, y| x.0 == y.0) {
+            let key = group[0].0;
+            self.slot_of[key as usize] = self.slots.len() as u32;
+            self.slot_keys.push(key);
+            self.slots.push(
+                group
+                    .iter()
+                    .map(|&(_, t)| Entry {
+                        t,
+                        b: narrow_boxes[t as usize].unwrap_or([[f32::NAN; 3]; 2]),
+                    })
+                    .collect(),
+            );
+            self.claims.push([0; 2]);
+        }
+        self.boxes = narrow_boxes
+            .into_iter()
+            .map(|b| b.unwrap_or([[f32::NAN; 3]; 2]))
+            .collect();
     }
 
     /// Registers new triangle `t` with box `b`.
@@ -361,6 +408,30 @@ mod tests {
         assert_eq!(found(&g, [[8.1; 3], [8.15; 3]]), vec![0]);
         g.remove(0);
         assert_eq!(found(&g, [[0.0; 3], [10.0; 3]]), vec![1]);
+    }
+
+    #[test]
+    fn a_rebuilt_grid_answers_like_an_incremental_one() {
+        let boxes: Vec<Option<Box3>> = (0..40)
+            .map(|i| {
+                let x = f64::from(i) * 0.23;
+                (i % 7 != 3).then_some([[x, 0.5 * x, 1.0], [x + 1.1, 0.5 * x + 0.4, 1.3]])
+            })
+            .collect();
+        let mut a = Grid::new([[0.0; 3], [12.0; 3]], 0.8);
+        for (t, b) in boxes.iter().enumerate() {
+            if let Some(b) = b {
+                a.insert(t as u32, *b);
+            }
+        }
+        let mut b = Grid::new([[0.0; 3], [12.0; 3]], 0.8);
+        b.insert(99, [[5.0; 3], [6.0; 3]]);
+        b.rebuild(&boxes);
+        for q in [[[0.0; 3], [12.0; 3]], [[2.0, 1.0, 0.0], [3.0, 1.5, 2.0]], [[5.0; 3], [6.0; 3]]] {
+            assert_eq!(found(&a, q), found(&b, q));
+        }
+        b.update(4, [[10.0; 3], [10.5; 3]]);
+        assert_eq!(found(&b, [[10.1; 3], [10.2; 3]]), vec![4]);
     }
 
     #[test]

@@ -40,6 +40,7 @@ mod batch;
 mod check;
 mod grid;
 mod ops;
+mod smooth;
 #[cfg(test)]
 mod tests;
 pub(crate) mod work;
@@ -223,10 +224,11 @@ pub fn remesh(
     }
     let mut work = Work::new(mesh, fixed, options.feature_angle_deg.to_radians());
     let l = options.target_edge_length;
-    let mut grid = new_grid(&work, l);
+    let mut grid = new_grid(&work, GRID_CELL_f() * l);
     let params = params(options);
+    let mut memory = Memory::default();
     for _ in 0..options.iterations {
-        iteration(&mut work, &mut grid, &params, options, &mut report);
+        iteration(&mut work, &mut grid, &params, options, &mut memory, &mut report);
     }
     let (out, out_fixed, origin) = work.to_mesh();
     crate::mesh::invariants::check(&out).map_err(|e| {
@@ -296,6 +298,13 @@ pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
     grid
 }
 
+/// Grid cell size in target lengths (read from `GRID` while tuning).
+static GRID_CELL_TUNE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+#[allow(non_snake_case)]
+fn GRID_CELL_f() -> f64 {
+    *GRID_CELL_TUNE.get_or_init(|| std::env::var("GRID").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0))
+}
+
 /// Rounds per stage: enough for every chain of follow-ups in practice.
 const MAX_ROUNDS: usize = 12;
 
@@ -303,34 +312,60 @@ const MAX_ROUNDS: usize = 12;
 /// matters and each costs a crossing check).
 const MIN_MOVE: f64 = 0.01;
 
+/// What one iteration leaves for the next.
+#[derive(Debug, Default)]
+struct Memory {
+    /// Short edges whose collapse a rule refused (not tried again), ascending.
+    refused_collapses: Vec<[u32; 2]>,
+    /// Vertices whose triangles a split or collapse changed since the last flip stage
+    /// (all of them before the first).
+    dirty: Vec<bool>,
+}
+
 fn iteration(
     work: &mut Work,
     grid: &mut Grid,
     p: &Params,
     options: &RemeshOptions,
+    memory: &mut Memory,
     report: &mut RemeshReport,
 ) {
     let timer = Instant::now();
-    let t = split_stage(work, grid, p);
+    let t = split_stage(work, grid, p, &mut memory.dirty);
+    if std::env::var("DEBUG_TALLY").is_ok() {
+        eprintln!("split tally {t:?}");
+    }
     report.splits += t.applied;
     report.count(&t);
     report.stage_seconds[0] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
-    let t = collapse_stage(work, grid, p);
+    let t = collapse_stage(work, grid, p, memory);
+    if std::env::var("DEBUG_TALLY").is_ok() {
+        eprintln!("collapse tally {t:?}");
+    }
     report.collapses += t.applied;
     report.count(&t);
     report.stage_seconds[1] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
-    let t = flip_stage(work, grid, p, MAX_ROUNDS);
+    let candidates = dirty_edges(work, &memory.dirty);
+    memory.dirty = vec![false; work.pos.len()];
+    let t = flip_stage(work, grid, p, candidates, MAX_ROUNDS);
+    if std::env::var("DEBUG_TALLY").is_ok() {
+        eprintln!("flip tally {t:?}");
+    }
     report.flips += t.applied;
     report.count(&t);
     report.stage_seconds[2] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
     for _ in 0..options.smoothing_steps {
-        let t = smooth_stage(work, grid, p);
+        let t = if std::env::var("OLD_SMOOTH").is_ok() {
+            smooth_stage(work, grid, p)
+        } else {
+            smooth::smooth_step(work, grid, p)
+        };
         report.smoothing_moves += t.applied;
         report.count(&t);
     }
@@ -345,8 +380,31 @@ fn alive_edge(work: &Work, [a, b]: [u32; 2]) -> bool {
     work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)
 }
 
-fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
+/// Marks the vertices of the edges in `edges` (the follow-ups of an operation) dirty.
+fn mark(dirty: &mut Vec<bool>, n: usize, edges: &[[u32; 2]]) {
+    if dirty.len() < n {
+        dirty.resize(n, false);
+    }
+    for &[a, b] in edges {
+        dirty[a as usize] = true;
+        dirty[b as usize] = true;
+    }
+}
+
+/// The edges with a dirty end; every edge when `dirty` is empty (the first flip stage).
+fn dirty_edges(work: &Work, dirty: &[bool]) -> Vec<[u32; 2]> {
+    let edges = work.edges();
+    if dirty.is_empty() {
+        return edges;
+    }
+    let is = |v: u32| dirty.get(v as usize).copied().unwrap_or(false);
+    edges.into_iter().filter(|&[a, b]| is(a) || is(b)).collect()
+}
+
+fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params, dirty: &mut Vec<bool>) -> Tally {
     let long = p.long;
+    // Before the first flip stage every edge is a flip candidate anyway.
+    let first = dirty.is_empty();
     let candidates: Vec<[u32; 2]> = work
         .edges()
         .into_par_iter()
@@ -360,13 +418,17 @@ fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         claim: |w: &Work, [a, b]: [u32; 2]| ops::split_box(w, a, b),
         eval: |w: &Work, g: &Grid, e: [u32; 2], b: &grid::Box3| ops::eval_split(w, g, p, e, b),
         apply: |w: &mut Work, g: &mut Grid, plan, next: &mut Vec<[u32; 2]>| {
-            ops::apply_split(w, g, plan, next)
+            let from = next.len();
+            ops::apply_split(w, g, plan, next);
+            if !first {
+                mark(dirty, w.pos.len(), &next[from..]);
+            }
         },
     };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage).0
 }
 
-fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
+fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params, memory: &mut Memory) -> Tally {
     let short = p.short;
     let collapsible = move |w: &Work, [a, b]: [u32; 2]| {
         let removable = |u: u32, v: u32| match w.kind[u as usize] {
@@ -380,7 +442,10 @@ fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         .edges()
         .into_par_iter()
         .filter(|&e| edge_length(work, e) < short && collapsible(work, e))
+        .filter(|e| memory.refused_collapses.binary_search(e).is_err())
         .collect();
+    let first = memory.dirty.is_empty();
+    let dirty = &mut memory.dirty;
     let mut stage = Stage {
         rank: |w: &Work, e: [u32; 2]| {
             let l = edge_length(w, e);
@@ -389,16 +454,31 @@ fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         claim: |w: &Work, [a, b]: [u32; 2]| ops::collapse_box(w, a, b),
         eval: |w: &Work, g: &Grid, e: [u32; 2], b: &grid::Box3| ops::eval_collapse(w, g, p, e, b),
         apply: |w: &mut Work, g: &mut Grid, plan, next: &mut Vec<[u32; 2]>| {
-            ops::apply_collapse(w, g, plan, next)
+            let from = next.len();
+            ops::apply_collapse(w, g, plan, next);
+            if !first {
+                mark(dirty, w.pos.len(), &next[from..]);
+            }
         },
     };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    let (tally, refused) = batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage);
+    let mut all = std::mem::take(&mut memory.refused_collapses);
+    all.extend(refused);
+    all.sort_unstable();
+    all.dedup();
+    memory.refused_collapses = all;
+    tally
 }
 
 /// Flips until no flip lowers the energy (or `rounds` rounds); shared with
 /// [`crate::stem::flip`].
-pub(crate) fn flip_stage(work: &mut Work, grid: &mut Grid, p: &Params, rounds: usize) -> Tally {
-    let candidates = work.edges();
+pub(crate) fn flip_stage(
+    work: &mut Work,
+    grid: &mut Grid,
+    p: &Params,
+    candidates: Vec<[u32; 2]>,
+    rounds: usize,
+) -> Tally {
     let mut stage = Stage {
         rank: |w: &Work, [a, b]: [u32; 2]| ops::flip_rank(w, p, a, b),
         claim: |w: &Work, [a, b]: [u32; 2]| ops::flip_box(w, a, b),
@@ -407,7 +487,7 @@ pub(crate) fn flip_stage(work: &mut Work, grid: &mut Grid, p: &Params, rounds: u
             ops::apply_flip(w, g, plan, next)
         },
     };
-    batch::run(work, grid, candidates, rounds, &mut stage)
+    batch::run(work, grid, candidates, rounds, &mut stage).0
 }
 
 fn smooth_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
@@ -434,5 +514,5 @@ fn smooth_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         },
         apply: |w: &mut Work, g: &mut Grid, plan, _: &mut Vec<u32>| ops::apply_move(w, g, plan),
     };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage).0
 }
