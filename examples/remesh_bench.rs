@@ -80,7 +80,9 @@ fn cell_volumes(mesh: &TissueMesh) -> std::collections::BTreeMap<u32, f64> {
     let mut out = std::collections::BTreeMap::new();
     let o = mesh.vertices.first().copied().unwrap_or([0.0; 3]);
     for (t, &[a, b]) in mesh.triangle_cells.iter().enumerate() {
-        let [p, q, r] = mesh.triangle_points(t).map(|x| [x[0] - o[0], x[1] - o[1], x[2] - o[2]]);
+        let [p, q, r] = mesh
+            .triangle_points(t)
+            .map(|x| [x[0] - o[0], x[1] - o[1], x[2] - o[2]]);
         let v = (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
             + p[2] * (q[0] * r[1] - q[1] * r[0]))
             / 6.0;

@@ -5,9 +5,13 @@
 //! Energy of a flip (x, y) → (c, d) in wall w, with the reference's STEM weights as the
 //! default ([`FlipEnergy::default`]: ω_neighborhood = 0.65, ω_regularization at its
 //! maximum 0.01 times the reference's inner factors 8 and 0.02):
+//!
+//! ```text
 //! ΔE = valence · Σ_{x, y, c, d} [(edges_w − target)²_after − (edges_w − target)²_before]
 //!    + eccentricity · (Σ ecc_new − Σ ecc_old)
 //!    + area · (Σ (A_new − Ā)² − Σ (A_old − Ā)²) / (4Ā)²,
+//! ```
+//!
 //! where edges_w counts the edges of wall w at the vertex and the target generalises the
 //! reference's 6 to junctions: 6 inside the wall, round(θ / 60°) + 1 at its boundary (θ the
 //! wall's angle at the vertex: 4 on a straight junction line). The reference's area term

@@ -152,7 +152,9 @@ fn crossings(
             }
         }
     }
-    let all = boxes.iter().fold(widen(&boxes[0]), |acc, b| union(&acc, &widen(b)));
+    let all = boxes
+        .iter()
+        .fold(widen(&boxes[0]), |acc, b| union(&acc, &widen(b)));
     let mut near = Vec::with_capacity(64);
     grid.query(&all, &mut near);
     for e in near {
@@ -271,7 +273,11 @@ struct Plane {
 
 impl Plane {
     fn new(o: Vec3, m: Vec3) -> Plane {
-        Plane { o, m, mm: dot(m, m) }
+        Plane {
+            o,
+            m,
+            mm: dot(m, m),
+        }
     }
 
     /// The side of `x` (1, −1), or 0 within the margin [`SIDE_MARGIN`] · |x − o| · |m|.
@@ -414,15 +420,13 @@ mod tests {
                 let tilt = [0.0, 1e-13, 1e-7][i % 3];
                 for (k, q) in u.iter_mut().enumerate() {
                     if uv[k] >= 3 {
-                        q[2] = tilt * q[2];
+                        q[2] *= tilt;
                     }
                 }
                 for q in t.iter_mut() {
                     q[2] = 0.0;
                 }
-                for k in 0..shared {
-                    u[k] = t[k];
-                }
+                u[..shared].copy_from_slice(&t[..shared]);
             }
             let exact = triangles_intersect([0, 1, 2], t, uv, u);
             let (a, b) = (Tri::new([0, 1, 2], t), Tri::new(uv, u));

@@ -112,7 +112,8 @@ impl Grid {
     /// every other registration; built in parallel, each cell's entries in triangle order.
     pub fn rebuild(&mut self, boxes: &[Option<Box3>]) {
         use rayon::prelude::*;
-        let narrow_boxes: Vec<Option<BoxF>> = boxes.par_iter().map(|b| b.map(|b| narrow(&b))).collect();
+        let narrow_boxes: Vec<Option<BoxF>> =
+            boxes.par_iter().map(|b| b.map(|b| narrow(&b))).collect();
         let mut keyed: Vec<(u32, u32)> = narrow_boxes
             .par_iter()
             .enumerate()
@@ -427,7 +428,11 @@ mod tests {
         let mut b = Grid::new([[0.0; 3], [12.0; 3]], 0.8);
         b.insert(99, [[5.0; 3], [6.0; 3]]);
         b.rebuild(&boxes);
-        for q in [[[0.0; 3], [12.0; 3]], [[2.0, 1.0, 0.0], [3.0, 1.5, 2.0]], [[5.0; 3], [6.0; 3]]] {
+        for q in [
+            [[0.0; 3], [12.0; 3]],
+            [[2.0, 1.0, 0.0], [3.0, 1.5, 2.0]],
+            [[5.0; 3], [6.0; 3]],
+        ] {
             assert_eq!(found(&a, q), found(&b, q));
         }
         b.update(4, [[10.0; 3], [10.5; 3]]);

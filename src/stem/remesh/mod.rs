@@ -228,7 +228,14 @@ pub fn remesh(
     let params = params(options);
     let mut memory = Memory::default();
     for _ in 0..options.iterations {
-        iteration(&mut work, &mut grid, &params, options, &mut memory, &mut report);
+        iteration(
+            &mut work,
+            &mut grid,
+            &params,
+            options,
+            &mut memory,
+            &mut report,
+        );
     }
     let (out, out_fixed, origin) = work.to_mesh();
     crate::mesh::invariants::check(&out).map_err(|e| {
@@ -285,9 +292,11 @@ pub(crate) fn flip_params(energy: &FlipEnergy, mean_area: f64) -> Params {
 /// A grid over the mesh with cells of the target length, every live triangle registered.
 pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
     let mut bounds = bounding_box(work.pos.iter().copied());
-    for a in 0..3 {
-        bounds[0][a] -= cell;
-        bounds[1][a] += cell;
+    for x in &mut bounds[0] {
+        *x -= cell;
+    }
+    for x in &mut bounds[1] {
+        *x += cell;
     }
     let mut grid = Grid::new(bounds, cell);
     for t in 0..work.tris.len() as u32 {
@@ -302,7 +311,12 @@ pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
 static GRID_CELL_TUNE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
 #[allow(non_snake_case)]
 fn GRID_CELL_f() -> f64 {
-    *GRID_CELL_TUNE.get_or_init(|| std::env::var("GRID").ok().and_then(|s| s.parse().ok()).unwrap_or(1.0))
+    *GRID_CELL_TUNE.get_or_init(|| {
+        std::env::var("GRID")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(1.0)
+    })
 }
 
 /// Rounds per stage: enough for every chain of follow-ups in practice.

@@ -180,7 +180,7 @@ pub(crate) fn apply_split(
 
 /// The claim box of a collapse of (a, b) in either direction: both stars.
 pub(crate) fn collapse_box(work: &Work, a: u32, b: u32) -> Option<Box3> {
-    if !(work.valive[a as usize] && work.valive[b as usize]) || !work.has_edge(a, b) {
+    if !(work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)) {
         return None;
     }
     let star = work.vtris[a as usize]
@@ -217,7 +217,7 @@ pub(crate) fn eval_collapse(
     [a, b]: [u32; 2],
     claimed: &Box3,
 ) -> Outcome<CollapsePlan> {
-    if !(work.valive[a as usize] && work.valive[b as usize]) || !work.has_edge(a, b) {
+    if !(work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)) {
         return Outcome::Stale;
     }
     let (pa, pb) = (work.pos[a as usize], work.pos[b as usize]);

@@ -34,8 +34,16 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
         .into_par_iter()
         .map(|v| {
             let movable = work.valive[v as usize] && work.kind[v as usize] != Kind::Corner;
-            let t = if movable { smoothing_target(work, v) } else { old[v as usize] };
-            if norm(sub(t, old[v as usize])) > p.min_move { t } else { old[v as usize] }
+            let t = if movable {
+                smoothing_target(work, v)
+            } else {
+                old[v as usize]
+            };
+            if norm(sub(t, old[v as usize])) > p.min_move {
+                t
+            } else {
+                old[v as usize]
+            }
         })
         .collect();
     // level[v]: index into STEPS; vertices that do not move stay at the last level.
@@ -55,7 +63,10 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
     };
     // 1. Shapes.
     for _ in 0..3 {
-        let pos: Vec<Vec3> = (0..old.len()).into_par_iter().map(|v| place(&level, v)).collect();
+        let pos: Vec<Vec3> = (0..old.len())
+            .into_par_iter()
+            .map(|v| place(&level, v))
+            .collect();
         let bad = bad_shapes(work, &pos, &level, &references, p);
         if bad.is_empty() {
             break;
@@ -68,13 +79,19 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
             }
         }
     }
-    let pos: Vec<Vec3> = (0..old.len()).into_par_iter().map(|v| place(&level, v)).collect();
+    let pos: Vec<Vec3> = (0..old.len())
+        .into_par_iter()
+        .map(|v| place(&level, v))
+        .collect();
     for t in bad_shapes(work, &pos, &level, &references, p) {
         for v in work.tris[t as usize] {
             level[v as usize] = 3;
         }
     }
-    work.pos = (0..old.len()).into_par_iter().map(|v| place(&level, v)).collect();
+    work.pos = (0..old.len())
+        .into_par_iter()
+        .map(|v| place(&level, v))
+        .collect();
     tally.refused[1] = (0..old.len())
         .filter(|&v| level[v] == 3 && targets[v] != old[v])
         .count();
@@ -97,7 +114,10 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
         }
         let mut back: Vec<u32> = Vec::new();
         for [t, u] in new_pairs {
-            for v in work.tris[t as usize].into_iter().chain(work.tris[u as usize]) {
+            for v in work.tris[t as usize]
+                .into_iter()
+                .chain(work.tris[u as usize])
+            {
                 if level[v as usize] < 3 {
                     level[v as usize] = 3;
                     back.push(v);
@@ -114,14 +134,24 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
 }
 
 /// Live triangles with a moving vertex that degenerate or turn too far at `pos`.
-fn bad_shapes(work: &Work, pos: &[Vec3], level: &[u8], references: &[Vec3], p: &Params) -> Vec<u32> {
+fn bad_shapes(
+    work: &Work,
+    pos: &[Vec3],
+    level: &[u8],
+    references: &[Vec3],
+    p: &Params,
+) -> Vec<u32> {
     (0..work.tris.len() as u32)
         .into_par_iter()
         .filter(|&t| {
             let tri = work.tris[t as usize];
             work.talive[t as usize]
                 && tri.iter().any(|&v| level[v as usize] < 3)
-                && !check::shape_ok(&tri.map(|v| pos[v as usize]), &references[t as usize], &p.limits)
+                && !check::shape_ok(
+                    &tri.map(|v| pos[v as usize]),
+                    &references[t as usize],
+                    &p.limits,
+                )
         })
         .collect()
 }

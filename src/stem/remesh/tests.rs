@@ -168,7 +168,10 @@ fn a_sphere_keeps_its_volume_within_a_percent() {
         check(&out).unwrap();
         let (v, w) = (volumes(&sphere)[0], volumes(&out)[0]);
         eprintln!("sphere volume {v} → {w} at L = {l}, midpoint collapses {midpoint}");
-        assert!((v - w).abs() <= tolerance * v, "sphere volume {v} became {w} at L = {l}");
+        assert!(
+            (v - w).abs() <= tolerance * v,
+            "sphere volume {v} became {w} at L = {l}"
+        );
         assert!(crossing_triangle_pairs(&out).is_empty());
     }
 }

@@ -329,9 +329,9 @@ impl Work {
         let mut index = vec![NONE; self.pos.len()];
         let mut vertices = Vec::new();
         let (mut fixed, mut origin) = (Vec::new(), Vec::new());
-        for v in 0..self.pos.len() {
+        for (v, slot) in index.iter_mut().enumerate() {
             if self.valive[v] && !self.vtris[v].is_empty() {
-                index[v] = vertices.len() as u32;
+                *slot = vertices.len() as u32;
                 vertices.push(self.pos[v]);
                 fixed.push(self.fixed[v]);
                 origin.push(self.origin[v]);
