@@ -217,6 +217,16 @@ pub(crate) fn crossing_pairs(
     pairs
 }
 
+/// The pairs (t, u), t < u, of intersecting live triangles where `is_changed[t]` or
+/// `is_changed[u]`, sorted: [`crossing_pairs`] for a step that changed most triangles, by
+/// one pass over the grid's cells. The grid must hold every live triangle's current box.
+pub(crate) fn crossing_pairs_bulk(work: &Work, grid: &Grid, is_changed: &[bool]) -> Vec<[u32; 2]> {
+    let tri = |x: u32| Tri::new(work.tris[x as usize], work.points(x));
+    grid.overlapping_pairs(|t, u| {
+        (is_changed[t as usize] || is_changed[u as usize]) && intersect(&tri(t), &tri(u))
+    })
+}
+
 /// Whether triangles `t` and `u` of `work` intersect with vertex positions `pos`.
 pub(crate) fn pair_intersects(work: &Work, pos: &[Vec3], t: u32, u: u32) -> bool {
     let tri = |x: u32| {

@@ -225,6 +225,49 @@ impl Grid {
         });
     }
 
+    /// Every pair [t, u], t < u, of registered triangles whose boxes overlap and for which
+    /// `keep(t, u)` holds, once each (in the cell of the lower corner of the intersection
+    /// of their boxes), sorted: the bulk form of [`Grid::query`], one pass over the cells
+    /// instead of one query per triangle.
+    pub fn overlapping_pairs<F>(&self, keep: F) -> Vec<[u32; 2]>
+    where
+        F: Fn(u32, u32) -> bool + Sync,
+    {
+        use rayon::prelude::*;
+        let mut pairs: Vec<[u32; 2]> = (0..self.slots.len())
+            .into_par_iter()
+            .flat_map_iter(|s| {
+                let key = self.slot_keys[s] as usize;
+                let c = [
+                    key % self.dims[0],
+                    (key / self.dims[0]) % self.dims[1],
+                    key / (self.dims[0] * self.dims[1]),
+                ];
+                let list = &self.slots[s];
+                let mut out = Vec::new();
+                for (i, e) in list.iter().enumerate() {
+                    for f in &list[i + 1..] {
+                        if !overlap_f(&e.b, &f.b) {
+                            continue;
+                        }
+                        let corner =
+                            [0, 1, 2].map(|a| self.index(f64::from(e.b[0][a].max(f.b[0][a])), a));
+                        if corner != c {
+                            continue;
+                        }
+                        let (t, u) = (e.t.min(f.t), e.t.max(f.t));
+                        if keep(t, u) {
+                            out.push([t, u]);
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        pairs
+    }
+
     /// The registered box of triangle `t`.
     pub fn box_of(&self, t: u32) -> BoxF {
         self.boxes[t as usize]
@@ -435,6 +478,18 @@ mod tests {
         ] {
             assert_eq!(found(&a, q), found(&b, q));
         }
+        let mut by_query = Vec::new();
+        for t in 0..boxes.len() as u32 {
+            if let Some(q) = boxes[t as usize] {
+                for u in found(&b, q) {
+                    if t < u {
+                        by_query.push([t, u]);
+                    }
+                }
+            }
+        }
+        by_query.sort_unstable();
+        assert_eq!(b.overlapping_pairs(|_, _| true), by_query);
         b.update(4, [[10.0; 3], [10.5; 3]]);
         assert_eq!(found(&b, [[10.1; 3], [10.2; 3]]), vec![4]);
     }

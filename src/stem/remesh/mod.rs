@@ -299,11 +299,11 @@ pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
         *x += cell;
     }
     let mut grid = Grid::new(bounds, cell);
-    for t in 0..work.tris.len() as u32 {
-        if work.talive[t as usize] {
-            grid.insert(t, bounding_box(work.points(t)));
-        }
-    }
+    let boxes: Vec<Option<grid::Box3>> = (0..work.tris.len() as u32)
+        .into_par_iter()
+        .map(|t| work.talive[t as usize].then(|| bounding_box(work.points(t))))
+        .collect();
+    grid.rebuild(&boxes);
     grid
 }
 
@@ -463,7 +463,11 @@ fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params, memory: &mut Mem
     let mut stage = Stage {
         rank: |w: &Work, e: [u32; 2]| {
             let l = edge_length(w, e);
-            (l < short && alive_edge(w, e) && collapsible(w, e)).then_some(l)
+            (l < short
+                && alive_edge(w, e)
+                && collapsible(w, e)
+                && ops::collapse_length_ok(w, p, e[0], e[1]))
+            .then_some(l)
         },
         claim: |w: &Work, [a, b]: [u32; 2]| ops::collapse_box(w, a, b),
         eval: |w: &Work, g: &Grid, e: [u32; 2], b: &grid::Box3| ops::eval_collapse(w, g, p, e, b),

@@ -224,19 +224,8 @@ pub(crate) fn eval_collapse(
     if norm(sub(pa, pb)) >= p.short {
         return Outcome::Stale;
     }
-    let mut tries: Vec<(u32, u32, Vec3)> = Vec::with_capacity(3);
-    let (ra, rb) = (removable(work, a, b), removable(work, b, a));
-    if p.midpoint_collapse && ra && rb && work.kind[a as usize] == work.kind[b as usize] {
-        tries.push((b, a, midpoint(pa, pb)));
-    }
-    if rb {
-        tries.push((b, a, pa));
-    }
-    if ra {
-        tries.push((a, b, pb));
-    }
     let mut last = Outcome::Stale;
-    for (u, v, at) in tries {
+    for (u, v, at) in collapse_tries(work, p, a, b) {
         match collapse_into(work, grid, p, u, v, at, claimed) {
             Outcome::Refuse(r) => last = Outcome::Refuse(r),
             other => return other,
@@ -254,11 +243,14 @@ fn collapse_into(
     at: Vec3,
     claimed: &Box3,
 ) -> Outcome<CollapsePlan> {
+    let moves_v = at != work.pos[v as usize];
+    if collapse_too_long(work, p, u, v, at) {
+        return Outcome::Refuse(Refusal::Shape);
+    }
     let removed: Vec<u32> = work.edge_tris(u, v).collect();
     if let Err(r) = collapse_topology(work, u, v, &removed) {
         return Outcome::Refuse(r);
     }
-    let moves_v = at != work.pos[v as usize];
     let mut change = Change {
         moved: vec![(v, at)],
         ..Change::default()
@@ -283,26 +275,59 @@ fn collapse_into(
             .push(work.tris[t as usize].map(|x| if x == u { v } else { x }));
         change.reference.push(unit_normal(work, t));
     }
-    let far = |x: u32| norm(sub(work.pos[x as usize], at)) > p.long;
-    let reach_v: &[u32] = if moves_v {
-        &work.vtris[v as usize]
-    } else {
-        &[]
-    };
-    let too_long = work.vtris[u as usize]
-        .iter()
-        .chain(reach_v)
-        .flat_map(|&t| work.tris[t as usize])
-        .any(|x| x != u && x != v && far(x));
-    if too_long {
-        return Outcome::Refuse(Refusal::Shape);
-    }
     let floor = old_sine.min(p.min_sine);
     if (0..change.new.len()).any(|i| min_sine(change.points(work, i)) < floor) {
         return Outcome::Refuse(Refusal::Shape);
     }
     let result = check(work, grid, &change, &p.limits, claimed);
     verdict(result, CollapsePlan { u, v, at, removed })
+}
+
+/// Whether collapsing `u` into `v`, `v` ending at `at`, would make an edge longer than
+/// the split length.
+fn collapse_too_long(work: &Work, p: &Params, u: u32, v: u32, at: Vec3) -> bool {
+    let long2 = p.long * p.long;
+    let far = |x: u32| {
+        let d = sub(work.pos[x as usize], at);
+        x != u && x != v && dot(d, d) > long2
+    };
+    let reach_v: &[u32] = if at != work.pos[v as usize] {
+        &work.vtris[v as usize]
+    } else {
+        &[]
+    };
+    work.vtris[u as usize]
+        .iter()
+        .chain(reach_v)
+        .flat_map(|&t| work.tris[t as usize])
+        .any(far)
+}
+
+/// The meeting choices of collapsing the short edge (a, b), in the order they are tried:
+/// (removed vertex, kept vertex, position of the kept one).
+fn collapse_tries(work: &Work, p: &Params, a: u32, b: u32) -> Vec<(u32, u32, Vec3)> {
+    let (pa, pb) = (work.pos[a as usize], work.pos[b as usize]);
+    let mut tries: Vec<(u32, u32, Vec3)> = Vec::with_capacity(3);
+    let (ra, rb) = (removable(work, a, b), removable(work, b, a));
+    if p.midpoint_collapse && ra && rb && work.kind[a as usize] == work.kind[b as usize] {
+        tries.push((b, a, midpoint(pa, pb)));
+    }
+    if rb {
+        tries.push((b, a, pa));
+    }
+    if ra {
+        tries.push((a, b, pb));
+    }
+    tries
+}
+
+/// Whether some meeting choice of collapsing (a, b) keeps every edge within the split
+/// length (the cheap test that ranks collapse candidates; the others come in the
+/// evaluation).
+pub(crate) fn collapse_length_ok(work: &Work, p: &Params, a: u32, b: u32) -> bool {
+    collapse_tries(work, p, a, b)
+        .into_iter()
+        .any(|(u, v, at)| !collapse_too_long(work, p, u, v, at))
 }
 
 /// The topological conditions of collapsing `u` into `v` (`removed`: the triangles of uv).
@@ -417,7 +442,10 @@ fn wall_valence(work: &Work, x: u32, wall: u32) -> (i32, i32) {
         // One closed fan in one wall: as many edges as triangles.
         return (work.vtris[x as usize].len() as i32, 6);
     }
-    let mut others: Vec<u32> = Vec::with_capacity(16);
+    // The neighbours in the wall, on the stack for the usual fan sizes.
+    let mut stack = [0u32; 64];
+    let mut heap: Vec<u32> = Vec::new();
+    let mut count = 0usize;
     let (mut tris, mut angle) = (0i32, 0.0f64);
     let px = work.pos[x as usize];
     for &t in &work.vtris[x as usize] {
@@ -425,14 +453,28 @@ fn wall_valence(work: &Work, x: u32, wall: u32) -> (i32, i32) {
             continue;
         }
         let [y, z] = work.others(t, x);
-        others.extend([y, z]);
+        for w in [y, z] {
+            if count < stack.len() {
+                stack[count] = w;
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&stack);
+                }
+                heap.push(w);
+            }
+            count += 1;
+        }
         tris += 1;
         let (dy, dz) = (sub(work.pos[y as usize], px), sub(work.pos[z as usize], px));
         angle += norm(cross(dy, dz)).atan2(dot(dy, dz));
     }
+    let others: &mut [u32] = if heap.is_empty() {
+        &mut stack[..count]
+    } else {
+        &mut heap
+    };
     others.sort_unstable();
-    others.dedup();
-    let edges = others.len() as i32;
+    let edges = (others.len() - others.windows(2).filter(|w| w[0] == w[1]).count()) as i32;
     let sectors = edges - tris;
     let target = if sectors <= 0 {
         6

@@ -29,6 +29,12 @@ const STEPS: [f64; 4] = [1.0, 0.5, 0.25, 0.0];
 /// One bulk smoothing step (see the module documentation).
 pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
     let mut tally = Tally::default();
+    let clock = std::time::Instant::now();
+    let lap = |name: &str| {
+        if std::env::var("DEBUG_TALLY").is_ok() {
+            eprintln!("  smooth {name} {:.3}", clock.elapsed().as_secs_f64());
+        }
+    };
     let old = work.pos.clone();
     let targets: Vec<Vec3> = (0..work.pos.len() as u32)
         .into_par_iter()
@@ -61,29 +67,33 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
         let s = STEPS[level[v] as usize];
         add(old[v], scale(sub(targets[v], old[v]), s))
     };
-    // 1. Shapes.
+    // 1. Shapes: only the triangles around vertices whose step changed are checked again.
+    let movable = |t: u32, level: &[u8]| {
+        work.talive[t as usize] && work.tris[t as usize].iter().any(|&v| level[v as usize] < 3)
+    };
+    let mut suspects: Vec<u32> = (0..work.tris.len() as u32)
+        .into_par_iter()
+        .filter(|&t| movable(t, &level))
+        .collect();
     for _ in 0..3 {
-        let pos: Vec<Vec3> = (0..old.len())
-            .into_par_iter()
-            .map(|v| place(&level, v))
-            .collect();
-        let bad = bad_shapes(work, &pos, &level, &references, p);
+        let bad = bad_shapes(work, &suspects, &level, &place, &references, p);
         if bad.is_empty() {
+            suspects.clear();
             break;
         }
+        let mut bumped: Vec<u32> = Vec::new();
         for t in bad {
             for v in work.tris[t as usize] {
                 if level[v as usize] < 3 {
                     level[v as usize] += 1;
+                    bumped.push(v);
                 }
             }
         }
+        suspects = around(work, &bumped);
+        suspects.retain(|&t| movable(t, &level));
     }
-    let pos: Vec<Vec3> = (0..old.len())
-        .into_par_iter()
-        .map(|v| place(&level, v))
-        .collect();
-    for t in bad_shapes(work, &pos, &level, &references, p) {
+    for t in bad_shapes(work, &suspects, &level, &place, &references, p) {
         for v in work.tris[t as usize] {
             level[v as usize] = 3;
         }
@@ -96,15 +106,23 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
         .filter(|&v| level[v] == 3 && targets[v] != old[v])
         .count();
     // 2. Crossings.
+    lap("shapes");
     rebuild(work, grid);
+    lap("rebuild");
     let mut changed = moved_triangles(work, &level);
     let mut crossing_back = 0;
+    let mut first = true;
     while !changed.is_empty() {
         let mut is_changed = vec![false; work.tris.len()];
         for &t in &changed {
             is_changed[t as usize] = true;
         }
-        let pairs = check::crossing_pairs(work, grid, &changed, &is_changed);
+        let pairs = if first {
+            check::crossing_pairs_bulk(work, grid, &is_changed)
+        } else {
+            check::crossing_pairs(work, grid, &changed, &is_changed)
+        };
+        first = false;
         let new_pairs: Vec<[u32; 2]> = pairs
             .into_par_iter()
             .filter(|&[t, u]| !check::pair_intersects(work, &old, t, u))
@@ -125,35 +143,46 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
             }
         }
         crossing_back += back.len();
+        lap("loop");
         changed = send_back(work, grid, &old, &back);
     }
+    lap("crossings");
     tally.refused[2] = crossing_back;
     tally.applied = level.iter().filter(|&&l| l < 3).count();
     tally.rounds = 1;
     tally
 }
 
-/// Live triangles with a moving vertex that degenerate or turn too far at `pos`.
+/// The triangles of `suspects` that degenerate or turn too far with their vertices at
+/// `place(level, v)`.
 fn bad_shapes(
     work: &Work,
-    pos: &[Vec3],
+    suspects: &[u32],
     level: &[u8],
+    place: &(impl Fn(&[u8], usize) -> Vec3 + Sync),
     references: &[Vec3],
     p: &Params,
 ) -> Vec<u32> {
-    (0..work.tris.len() as u32)
-        .into_par_iter()
+    suspects
+        .par_iter()
+        .copied()
         .filter(|&t| {
             let tri = work.tris[t as usize];
-            work.talive[t as usize]
-                && tri.iter().any(|&v| level[v as usize] < 3)
-                && !check::shape_ok(
-                    &tri.map(|v| pos[v as usize]),
-                    &references[t as usize],
-                    &p.limits,
-                )
+            let points = tri.map(|v| place(level, v as usize));
+            !check::shape_ok(&points, &references[t as usize], &p.limits)
         })
         .collect()
+}
+
+/// The live triangles at the vertices `vs`, ascending, once each.
+fn around(work: &Work, vs: &[u32]) -> Vec<u32> {
+    let mut out: Vec<u32> = vs
+        .iter()
+        .flat_map(|&v| work.vtris[v as usize].iter().copied())
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
 }
 
 /// The live triangles with a vertex that moved (level below 3).
