@@ -59,11 +59,12 @@ fn line(name: &str, mesh: &TissueMesh) -> dracostem::Result<()> {
     let q = compute_intrinsic(mesh, &QualityOptions::default())?;
     let cells = q.cells.max(1) as f64;
     let get = |e| q.get(e).unwrap_or(f64::NAN);
+    let (min_angle, below_20) = angles(mesh);
     let t = Instant::now();
     let crossings = crossing_triangle_pairs(mesh).len();
     println!(
         "{name:<10} triangles {:>7}  per cell {:>6.1} (each wall once; {:>6.1} per cell surface)  \
-         eccentricity {:.3}  valence {:.3}  area deviation {:.3}  crossings {crossings} ({:.2} s)",
+         eccentricity {:.3}  valence {:.3}  area deviation {:.3}  min angle {min_angle:.1}° ({below_20:.2} % below 20°)  crossings {crossings} ({:.2} s)",
         mesh.triangles.len(),
         mesh.triangles.len() as f64 / cells,
         cell_surface_triangles(mesh) / cells,
@@ -73,6 +74,36 @@ fn line(name: &str, mesh: &TissueMesh) -> dracostem::Result<()> {
         t.elapsed().as_secs_f64(),
     );
     Ok(())
+}
+
+/// The smallest triangle angle (degrees) and the percentage of triangles with an angle
+/// below 20°.
+fn angles(mesh: &TissueMesh) -> (f64, f64) {
+    let mut min = 180.0f64;
+    let mut below = 0usize;
+    for t in 0..mesh.triangles.len() {
+        let p = mesh.triangle_points(t);
+        let mut smallest = 180.0f64;
+        for k in 0..3 {
+            let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+            let cr = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let s = (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+            smallest = smallest.min(s.atan2(dot).to_degrees());
+        }
+        min = min.min(smallest);
+        below += usize::from(smallest < 20.0);
+    }
+    (
+        min,
+        100.0 * below as f64 / mesh.triangles.len().max(1) as f64,
+    )
 }
 
 /// Signed volume of every cell (ascending labels), by the divergence theorem.

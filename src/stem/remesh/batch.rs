@@ -76,17 +76,11 @@ where
     let mut tally = Tally::default();
     let mut refused = Vec::new();
     let mut pending = candidates;
-    let mut times = [0.0f64; 5];
-    let debug = std::env::var("DEBUG_TALLY").is_ok();
     while !pending.is_empty() && tally.rounds < max_rounds {
         tally.rounds += 1;
-        let clock = std::time::Instant::now();
         let ranked = rank(work, pending, &stage.rank);
-        times[0] += clock.elapsed().as_secs_f64();
-        let clock = std::time::Instant::now();
         let boxes: Vec<Option<Box3>> = ranked.par_iter().map(|&k| (stage.claim)(work, k)).collect();
         let (colors, used) = grid.color(&boxes);
-        times[1] += clock.elapsed().as_secs_f64();
         let mut next: Vec<K> = Vec::new();
         let mut batches: Vec<Vec<usize>> = vec![Vec::new(); used];
         for (i, &c) in colors.iter().enumerate() {
@@ -95,7 +89,6 @@ where
             }
         }
         for batch in batches {
-            let clock = std::time::Instant::now();
             let outcomes: Vec<Outcome<P>> = {
                 let (work, grid): (&Work, &Grid) = (work, grid);
                 batch
@@ -106,8 +99,6 @@ where
                     })
                     .collect()
             };
-            times[2] += clock.elapsed().as_secs_f64();
-            let clock = std::time::Instant::now();
             for (&i, outcome) in batch.iter().zip(outcomes) {
                 match outcome {
                     Outcome::Apply(plan) => {
@@ -124,7 +115,6 @@ where
                     Outcome::Stale => {}
                 }
             }
-            times[3] += clock.elapsed().as_secs_f64();
         }
         next.extend(
             (0..ranked.len())
@@ -135,12 +125,6 @@ where
     }
     refused.par_sort_unstable();
     refused.dedup();
-    if debug {
-        eprintln!(
-            "  run: rank {:.3} claim+color {:.3} eval {:.3} apply {:.3}",
-            times[0], times[1], times[2], times[3]
-        );
-    }
     (tally, refused)
 }
 

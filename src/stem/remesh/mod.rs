@@ -22,9 +22,10 @@
 //! triangle and no new crossing pair by the exact predicates of
 //! [`crate::mesh::intersections`]; a mesh without crossings stays without.
 //!
-//! Parallelism ([`batch`]): each stage runs rounds of candidates coloured by the grid cells
-//! they claim; one colour is evaluated in parallel (rayon) and applied sequentially. The
-//! result is bit-identical at any thread count.
+//! Parallelism ([`batch`]): the split, collapse and flip stages run rounds of candidates
+//! coloured by the grid cells they claim; one colour is evaluated in parallel (rayon) and
+//! applied sequentially. The smoothing moves every vertex at once and checks the step in
+//! bulk ([`smooth`]). The result is bit-identical at any thread count.
 //!
 //! Fixed vertices: the output's fixed flags and the input index of every output vertex are
 //! returned in the [`RemeshReport`] (`fixed`, `input_vertex`); vertices are renumbered
@@ -224,7 +225,7 @@ pub fn remesh(
     }
     let mut work = Work::new(mesh, fixed, options.feature_angle_deg.to_radians());
     let l = options.target_edge_length;
-    let mut grid = new_grid(&work, GRID_CELL_f() * l);
+    let mut grid = new_grid(&work, GRID_CELL * l);
     let params = params(options);
     let mut memory = Memory::default();
     for _ in 0..options.iterations {
@@ -307,17 +308,11 @@ pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
     grid
 }
 
-/// Grid cell size in target lengths (read from `GRID` while tuning).
-static GRID_CELL_TUNE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
-#[allow(non_snake_case)]
-fn GRID_CELL_f() -> f64 {
-    *GRID_CELL_TUNE.get_or_init(|| {
-        std::env::var("GRID")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(1.0)
-    })
-}
+/// Grid cell size in target lengths: larger cells mean fewer cells per query (the input
+/// triangles are several target lengths long) against longer cell lists; 2 was faster
+/// than 1 on the DRACO mesh of p194-t2 (0.6: 29 s, 1: 20 s, 1.5: 19 s, 2.5: 17 s CPU,
+/// measured before the bulk smoothing check).
+const GRID_CELL: f64 = 2.0;
 
 /// Rounds per stage: enough for every chain of follow-ups in practice.
 const MAX_ROUNDS: usize = 12;
@@ -346,18 +341,12 @@ fn iteration(
 ) {
     let timer = Instant::now();
     let t = split_stage(work, grid, p, &mut memory.dirty);
-    if std::env::var("DEBUG_TALLY").is_ok() {
-        eprintln!("split tally {t:?}");
-    }
     report.splits += t.applied;
     report.count(&t);
     report.stage_seconds[0] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
     let t = collapse_stage(work, grid, p, memory);
-    if std::env::var("DEBUG_TALLY").is_ok() {
-        eprintln!("collapse tally {t:?}");
-    }
     report.collapses += t.applied;
     report.count(&t);
     report.stage_seconds[1] += timer.elapsed().as_secs_f64();
@@ -366,20 +355,13 @@ fn iteration(
     let candidates = dirty_edges(work, &memory.dirty);
     memory.dirty = vec![false; work.pos.len()];
     let t = flip_stage(work, grid, p, candidates, MAX_ROUNDS);
-    if std::env::var("DEBUG_TALLY").is_ok() {
-        eprintln!("flip tally {t:?}");
-    }
     report.flips += t.applied;
     report.count(&t);
     report.stage_seconds[2] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
     for _ in 0..options.smoothing_steps {
-        let t = if std::env::var("OLD_SMOOTH").is_ok() {
-            smooth_stage(work, grid, p)
-        } else {
-            smooth::smooth_step(work, grid, p)
-        };
+        let t = smooth::smooth_step(work, grid, p);
         report.smoothing_moves += t.applied;
         report.count(&t);
     }
@@ -506,31 +488,4 @@ pub(crate) fn flip_stage(
         },
     };
     batch::run(work, grid, candidates, rounds, &mut stage).0
-}
-
-fn smooth_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
-    let targets: Vec<_> = (0..work.pos.len() as u32)
-        .into_par_iter()
-        .map(|v| {
-            if work.valive[v as usize] {
-                ops::smoothing_target(work, v)
-            } else {
-                work.pos[v as usize]
-            }
-        })
-        .collect();
-    let candidates: Vec<u32> = (0..work.pos.len() as u32)
-        .filter(|&v| work.valive[v as usize] && work.kind[v as usize] != Kind::Corner)
-        .filter(|&v| targets[v as usize] != work.pos[v as usize])
-        .collect();
-    let targets = &targets;
-    let mut stage = Stage {
-        rank: |_: &Work, _: u32| Some(0.0),
-        claim: |w: &Work, v: u32| ops::move_box(w, targets, v),
-        eval: |w: &Work, g: &Grid, v: u32, b: &grid::Box3| {
-            ops::eval_move(w, g, p, v, targets[v as usize], b)
-        },
-        apply: |w: &mut Work, g: &mut Grid, plan, _: &mut Vec<u32>| ops::apply_move(w, g, plan),
-    };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage).0
 }

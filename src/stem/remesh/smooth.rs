@@ -29,12 +29,6 @@ const STEPS: [f64; 4] = [1.0, 0.5, 0.25, 0.0];
 /// One bulk smoothing step (see the module documentation).
 pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
     let mut tally = Tally::default();
-    let clock = std::time::Instant::now();
-    let lap = |name: &str| {
-        if std::env::var("DEBUG_TALLY").is_ok() {
-            eprintln!("  smooth {name} {:.3}", clock.elapsed().as_secs_f64());
-        }
-    };
     let old = work.pos.clone();
     let targets: Vec<Vec3> = (0..work.pos.len() as u32)
         .into_par_iter()
@@ -106,9 +100,7 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
         .filter(|&v| level[v] == 3 && targets[v] != old[v])
         .count();
     // 2. Crossings.
-    lap("shapes");
     rebuild(work, grid);
-    lap("rebuild");
     let mut changed = moved_triangles(work, &level);
     let mut crossing_back = 0;
     let mut first = true;
@@ -143,10 +135,8 @@ pub(crate) fn smooth_step(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally
             }
         }
         crossing_back += back.len();
-        lap("loop");
         changed = send_back(work, grid, &old, &back);
     }
-    lap("crossings");
     tally.refused[2] = crossing_back;
     tally.applied = level.iter().filter(|&&l| l < 3).count();
     tally.rounds = 1;
