@@ -22,9 +22,10 @@
 //! triangle and no new crossing pair by the exact predicates of
 //! [`crate::mesh::intersections`]; a mesh without crossings stays without.
 //!
-//! Parallelism ([`batch`]): each stage runs rounds of candidates coloured by the grid cells
-//! they claim; one colour is evaluated in parallel (rayon) and applied sequentially. The
-//! result is bit-identical at any thread count.
+//! Parallelism ([`batch`]): the split, collapse and flip stages run rounds of candidates
+//! coloured by the grid cells they claim; one colour is evaluated in parallel (rayon) and
+//! applied sequentially. The smoothing moves every vertex at once and checks the step in
+//! bulk ([`smooth`]). The result is bit-identical at any thread count.
 //!
 //! Fixed vertices: the output's fixed flags and the input index of every output vertex are
 //! returned in the [`RemeshReport`] (`fixed`, `input_vertex`); vertices are renumbered
@@ -40,6 +41,7 @@ mod batch;
 mod check;
 mod grid;
 mod ops;
+mod smooth;
 #[cfg(test)]
 mod tests;
 pub(crate) mod work;
@@ -79,6 +81,12 @@ pub struct RemeshOptions {
     pub min_collapse_angle_deg: f64,
     /// Tangential smoothing steps per iteration (default 1).
     pub smoothing_steps: usize,
+    /// Whether an edge between two vertices of the same kind collapses to its midpoint
+    /// (default true: better shapes, and it reaches the target count) rather than to one of
+    /// its ends (keeps every vertex on the input surface: on curved walls repeated midpoint
+    /// collapses cut inwards; on DRACO meshes either way changes cell volumes by about
+    /// 0.1 % on average).
+    pub collapse_to_midpoint: bool,
     /// Energy and admissibility limits of the flip stage (default [`FlipEnergy::default`],
     /// the reference's STEM flip energy).
     pub flip_energy: FlipEnergy,
@@ -94,6 +102,7 @@ impl RemeshOptions {
             max_normal_change_deg: 45.0,
             min_collapse_angle_deg: 15.0,
             smoothing_steps: 1,
+            collapse_to_midpoint: true,
             flip_energy: FlipEnergy::default(),
         }
     }
@@ -216,10 +225,18 @@ pub fn remesh(
     }
     let mut work = Work::new(mesh, fixed, options.feature_angle_deg.to_radians());
     let l = options.target_edge_length;
-    let mut grid = new_grid(&work, l);
+    let mut grid = new_grid(&work, GRID_CELL * l);
     let params = params(options);
+    let mut memory = Memory::default();
     for _ in 0..options.iterations {
-        iteration(&mut work, &mut grid, &params, options, &mut report);
+        iteration(
+            &mut work,
+            &mut grid,
+            &params,
+            options,
+            &mut memory,
+            &mut report,
+        );
     }
     let (out, out_fixed, origin) = work.to_mesh();
     crate::mesh::invariants::check(&out).map_err(|e| {
@@ -247,6 +264,7 @@ fn params(options: &RemeshOptions) -> Params {
         },
         min_sine: options.min_collapse_angle_deg.to_radians().sin(),
         min_move: MIN_MOVE * l,
+        midpoint_collapse: options.collapse_to_midpoint,
         ..flip_params(&options.flip_energy, 3f64.sqrt() / 4.0 * l * l)
     }
 }
@@ -268,30 +286,33 @@ pub(crate) fn flip_params(energy: &FlipEnergy, mean_area: f64) -> Params {
         energy: energy.clone(),
         mean_area,
         min_move: 0.0,
+        midpoint_collapse: false,
     }
 }
 
 /// A grid over the mesh with cells of the target length, every live triangle registered.
 pub(crate) fn new_grid(work: &Work, cell: f64) -> Grid {
     let mut bounds = bounding_box(work.pos.iter().copied());
-    for a in 0..3 {
-        bounds[0][a] -= cell;
-        bounds[1][a] += cell;
+    for x in &mut bounds[0] {
+        *x -= cell;
+    }
+    for x in &mut bounds[1] {
+        *x += cell;
     }
     let mut grid = Grid::new(bounds, cell);
-    refresh(work, &mut grid);
+    let boxes: Vec<Option<grid::Box3>> = (0..work.tris.len() as u32)
+        .into_par_iter()
+        .map(|t| work.talive[t as usize].then(|| bounding_box(work.points(t))))
+        .collect();
+    grid.rebuild(&boxes);
     grid
 }
 
-/// Re-registers every live triangle (drops the stale registrations).
-pub(crate) fn refresh(work: &Work, grid: &mut Grid) {
-    grid.clear();
-    for t in 0..work.tris.len() as u32 {
-        if work.talive[t as usize] {
-            grid.insert(t, bounding_box(work.points(t)));
-        }
-    }
-}
+/// Grid cell size in target lengths: larger cells mean fewer cells per query (the input
+/// triangles are several target lengths long) against longer cell lists; 2 was faster
+/// than 1 on the DRACO mesh of p194-t2 (0.6: 29 s, 1: 20 s, 1.5: 19 s, 2.5: 17 s CPU,
+/// measured before the bulk smoothing check).
+const GRID_CELL: f64 = 2.0;
 
 /// Rounds per stage: enough for every chain of follow-ups in practice.
 const MAX_ROUNDS: usize = 12;
@@ -300,36 +321,47 @@ const MAX_ROUNDS: usize = 12;
 /// matters and each costs a crossing check).
 const MIN_MOVE: f64 = 0.01;
 
+/// What one iteration leaves for the next.
+#[derive(Debug, Default)]
+struct Memory {
+    /// Short edges whose collapse a rule refused (not tried again), ascending.
+    refused_collapses: Vec<[u32; 2]>,
+    /// Vertices whose triangles a split or collapse changed since the last flip stage
+    /// (all of them before the first).
+    dirty: Vec<bool>,
+}
+
 fn iteration(
     work: &mut Work,
     grid: &mut Grid,
     p: &Params,
     options: &RemeshOptions,
+    memory: &mut Memory,
     report: &mut RemeshReport,
 ) {
     let timer = Instant::now();
-    let t = split_stage(work, grid, p);
-    refresh(work, grid);
+    let t = split_stage(work, grid, p, &mut memory.dirty);
     report.splits += t.applied;
     report.count(&t);
     report.stage_seconds[0] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
-    let t = collapse_stage(work, grid, p);
-    refresh(work, grid);
+    let t = collapse_stage(work, grid, p, memory);
     report.collapses += t.applied;
     report.count(&t);
     report.stage_seconds[1] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
-    let t = flip_stage(work, grid, p, MAX_ROUNDS);
+    let candidates = dirty_edges(work, &memory.dirty);
+    memory.dirty = vec![false; work.pos.len()];
+    let t = flip_stage(work, grid, p, candidates, MAX_ROUNDS);
     report.flips += t.applied;
     report.count(&t);
     report.stage_seconds[2] += timer.elapsed().as_secs_f64();
 
     let timer = Instant::now();
     for _ in 0..options.smoothing_steps {
-        let t = smooth_stage(work, grid, p);
+        let t = smooth::smooth_step(work, grid, p);
         report.smoothing_moves += t.applied;
         report.count(&t);
     }
@@ -344,8 +376,31 @@ fn alive_edge(work: &Work, [a, b]: [u32; 2]) -> bool {
     work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)
 }
 
-fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
+/// Marks the vertices of the edges in `edges` (the follow-ups of an operation) dirty.
+fn mark(dirty: &mut Vec<bool>, n: usize, edges: &[[u32; 2]]) {
+    if dirty.len() < n {
+        dirty.resize(n, false);
+    }
+    for &[a, b] in edges {
+        dirty[a as usize] = true;
+        dirty[b as usize] = true;
+    }
+}
+
+/// The edges with a dirty end; every edge when `dirty` is empty (the first flip stage).
+fn dirty_edges(work: &Work, dirty: &[bool]) -> Vec<[u32; 2]> {
+    let edges = work.edges();
+    if dirty.is_empty() {
+        return edges;
+    }
+    let is = |v: u32| dirty.get(v as usize).copied().unwrap_or(false);
+    edges.into_iter().filter(|&[a, b]| is(a) || is(b)).collect()
+}
+
+fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params, dirty: &mut Vec<bool>) -> Tally {
     let long = p.long;
+    // Before the first flip stage every edge is a flip candidate anyway.
+    let first = dirty.is_empty();
     let candidates: Vec<[u32; 2]> = work
         .edges()
         .into_par_iter()
@@ -359,13 +414,17 @@ fn split_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         claim: |w: &Work, [a, b]: [u32; 2]| ops::split_box(w, a, b),
         eval: |w: &Work, g: &Grid, e: [u32; 2], b: &grid::Box3| ops::eval_split(w, g, p, e, b),
         apply: |w: &mut Work, g: &mut Grid, plan, next: &mut Vec<[u32; 2]>| {
-            ops::apply_split(w, g, plan, next)
+            let from = next.len();
+            ops::apply_split(w, g, plan, next);
+            if !first {
+                mark(dirty, w.pos.len(), &next[from..]);
+            }
         },
     };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage).0
 }
 
-fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
+fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params, memory: &mut Memory) -> Tally {
     let short = p.short;
     let collapsible = move |w: &Work, [a, b]: [u32; 2]| {
         let removable = |u: u32, v: u32| match w.kind[u as usize] {
@@ -379,25 +438,47 @@ fn collapse_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
         .edges()
         .into_par_iter()
         .filter(|&e| edge_length(work, e) < short && collapsible(work, e))
+        .filter(|e| memory.refused_collapses.binary_search(e).is_err())
         .collect();
+    let first = memory.dirty.is_empty();
+    let dirty = &mut memory.dirty;
     let mut stage = Stage {
         rank: |w: &Work, e: [u32; 2]| {
             let l = edge_length(w, e);
-            (l < short && alive_edge(w, e) && collapsible(w, e)).then_some(l)
+            (l < short
+                && alive_edge(w, e)
+                && collapsible(w, e)
+                && ops::collapse_length_ok(w, p, e[0], e[1]))
+            .then_some(l)
         },
         claim: |w: &Work, [a, b]: [u32; 2]| ops::collapse_box(w, a, b),
         eval: |w: &Work, g: &Grid, e: [u32; 2], b: &grid::Box3| ops::eval_collapse(w, g, p, e, b),
         apply: |w: &mut Work, g: &mut Grid, plan, next: &mut Vec<[u32; 2]>| {
-            ops::apply_collapse(w, g, plan, next)
+            let from = next.len();
+            ops::apply_collapse(w, g, plan, next);
+            if !first {
+                mark(dirty, w.pos.len(), &next[from..]);
+            }
         },
     };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    let (tally, refused) = batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage);
+    let mut all = std::mem::take(&mut memory.refused_collapses);
+    all.extend(refused);
+    all.sort_unstable();
+    all.dedup();
+    memory.refused_collapses = all;
+    tally
 }
 
 /// Flips until no flip lowers the energy (or `rounds` rounds); shared with
 /// [`crate::stem::flip`].
-pub(crate) fn flip_stage(work: &mut Work, grid: &mut Grid, p: &Params, rounds: usize) -> Tally {
-    let candidates = work.edges();
+pub(crate) fn flip_stage(
+    work: &mut Work,
+    grid: &mut Grid,
+    p: &Params,
+    candidates: Vec<[u32; 2]>,
+    rounds: usize,
+) -> Tally {
     let mut stage = Stage {
         rank: |w: &Work, [a, b]: [u32; 2]| ops::flip_rank(w, p, a, b),
         claim: |w: &Work, [a, b]: [u32; 2]| ops::flip_box(w, a, b),
@@ -406,32 +487,5 @@ pub(crate) fn flip_stage(work: &mut Work, grid: &mut Grid, p: &Params, rounds: u
             ops::apply_flip(w, g, plan, next)
         },
     };
-    batch::run(work, grid, candidates, rounds, &mut stage)
-}
-
-fn smooth_stage(work: &mut Work, grid: &mut Grid, p: &Params) -> Tally {
-    let targets: Vec<_> = (0..work.pos.len() as u32)
-        .into_par_iter()
-        .map(|v| {
-            if work.valive[v as usize] {
-                ops::smoothing_target(work, v)
-            } else {
-                work.pos[v as usize]
-            }
-        })
-        .collect();
-    let candidates: Vec<u32> = (0..work.pos.len() as u32)
-        .filter(|&v| work.valive[v as usize] && work.kind[v as usize] != Kind::Corner)
-        .filter(|&v| targets[v as usize] != work.pos[v as usize])
-        .collect();
-    let targets = &targets;
-    let mut stage = Stage {
-        rank: |_: &Work, _: u32| Some(0.0),
-        claim: |w: &Work, v: u32| ops::move_box(w, targets, v),
-        eval: |w: &Work, g: &Grid, v: u32, b: &grid::Box3| {
-            ops::eval_move(w, g, p, v, targets[v as usize], b)
-        },
-        apply: |w: &mut Work, g: &mut Grid, plan, _: &mut Vec<u32>| ops::apply_move(w, g, plan),
-    };
-    batch::run(work, grid, candidates, MAX_ROUNDS, &mut stage)
+    batch::run(work, grid, candidates, rounds, &mut stage).0
 }

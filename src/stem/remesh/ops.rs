@@ -51,6 +51,8 @@ pub(crate) struct Params {
     pub mean_area: f64,
     /// Smoothing moves shorter than this are skipped.
     pub min_move: f64,
+    /// Whether two vertices of the same kind meet at their midpoint (else at one of them).
+    pub midpoint_collapse: bool,
 }
 
 /// What the evaluation of an operation decided.
@@ -178,7 +180,7 @@ pub(crate) fn apply_split(
 
 /// The claim box of a collapse of (a, b) in either direction: both stars.
 pub(crate) fn collapse_box(work: &Work, a: u32, b: u32) -> Option<Box3> {
-    if !(work.valive[a as usize] && work.valive[b as usize]) || !work.has_edge(a, b) {
+    if !(work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)) {
         return None;
     }
     let star = work.vtris[a as usize]
@@ -215,26 +217,15 @@ pub(crate) fn eval_collapse(
     [a, b]: [u32; 2],
     claimed: &Box3,
 ) -> Outcome<CollapsePlan> {
-    if !(work.valive[a as usize] && work.valive[b as usize]) || !work.has_edge(a, b) {
+    if !(work.valive[a as usize] && work.valive[b as usize] && work.has_edge(a, b)) {
         return Outcome::Stale;
     }
     let (pa, pb) = (work.pos[a as usize], work.pos[b as usize]);
     if norm(sub(pa, pb)) >= p.short {
         return Outcome::Stale;
     }
-    let mut tries: Vec<(u32, u32, Vec3)> = Vec::with_capacity(3);
-    let (ra, rb) = (removable(work, a, b), removable(work, b, a));
-    if ra && rb && work.kind[a as usize] == work.kind[b as usize] {
-        tries.push((b, a, midpoint(pa, pb)));
-    }
-    if rb {
-        tries.push((b, a, pa));
-    }
-    if ra {
-        tries.push((a, b, pb));
-    }
     let mut last = Outcome::Stale;
-    for (u, v, at) in tries {
+    for (u, v, at) in collapse_tries(work, p, a, b) {
         match collapse_into(work, grid, p, u, v, at, claimed) {
             Outcome::Refuse(r) => last = Outcome::Refuse(r),
             other => return other,
@@ -252,11 +243,14 @@ fn collapse_into(
     at: Vec3,
     claimed: &Box3,
 ) -> Outcome<CollapsePlan> {
+    let moves_v = at != work.pos[v as usize];
+    if collapse_too_long(work, p, u, v, at) {
+        return Outcome::Refuse(Refusal::Shape);
+    }
     let removed: Vec<u32> = work.edge_tris(u, v).collect();
     if let Err(r) = collapse_topology(work, u, v, &removed) {
         return Outcome::Refuse(r);
     }
-    let moves_v = at != work.pos[v as usize];
     let mut change = Change {
         moved: vec![(v, at)],
         ..Change::default()
@@ -281,26 +275,59 @@ fn collapse_into(
             .push(work.tris[t as usize].map(|x| if x == u { v } else { x }));
         change.reference.push(unit_normal(work, t));
     }
-    let far = |x: u32| norm(sub(work.pos[x as usize], at)) > p.long;
-    let reach_v: &[u32] = if moves_v {
-        &work.vtris[v as usize]
-    } else {
-        &[]
-    };
-    let too_long = work.vtris[u as usize]
-        .iter()
-        .chain(reach_v)
-        .flat_map(|&t| work.tris[t as usize])
-        .any(|x| x != u && x != v && far(x));
-    if too_long {
-        return Outcome::Refuse(Refusal::Shape);
-    }
     let floor = old_sine.min(p.min_sine);
     if (0..change.new.len()).any(|i| min_sine(change.points(work, i)) < floor) {
         return Outcome::Refuse(Refusal::Shape);
     }
     let result = check(work, grid, &change, &p.limits, claimed);
     verdict(result, CollapsePlan { u, v, at, removed })
+}
+
+/// Whether collapsing `u` into `v`, `v` ending at `at`, would make an edge longer than
+/// the split length.
+fn collapse_too_long(work: &Work, p: &Params, u: u32, v: u32, at: Vec3) -> bool {
+    let long2 = p.long * p.long;
+    let far = |x: u32| {
+        let d = sub(work.pos[x as usize], at);
+        x != u && x != v && dot(d, d) > long2
+    };
+    let reach_v: &[u32] = if at != work.pos[v as usize] {
+        &work.vtris[v as usize]
+    } else {
+        &[]
+    };
+    work.vtris[u as usize]
+        .iter()
+        .chain(reach_v)
+        .flat_map(|&t| work.tris[t as usize])
+        .any(far)
+}
+
+/// The meeting choices of collapsing the short edge (a, b), in the order they are tried:
+/// (removed vertex, kept vertex, position of the kept one).
+fn collapse_tries(work: &Work, p: &Params, a: u32, b: u32) -> Vec<(u32, u32, Vec3)> {
+    let (pa, pb) = (work.pos[a as usize], work.pos[b as usize]);
+    let mut tries: Vec<(u32, u32, Vec3)> = Vec::with_capacity(3);
+    let (ra, rb) = (removable(work, a, b), removable(work, b, a));
+    if p.midpoint_collapse && ra && rb && work.kind[a as usize] == work.kind[b as usize] {
+        tries.push((b, a, midpoint(pa, pb)));
+    }
+    if rb {
+        tries.push((b, a, pa));
+    }
+    if ra {
+        tries.push((a, b, pb));
+    }
+    tries
+}
+
+/// Whether some meeting choice of collapsing (a, b) keeps every edge within the split
+/// length (the cheap test that ranks collapse candidates; the others come in the
+/// evaluation).
+pub(crate) fn collapse_length_ok(work: &Work, p: &Params, a: u32, b: u32) -> bool {
+    collapse_tries(work, p, a, b)
+        .into_iter()
+        .any(|(u, v, at)| !collapse_too_long(work, p, u, v, at))
 }
 
 /// The topological conditions of collapsing `u` into `v` (`removed`: the triangles of uv).
@@ -366,6 +393,7 @@ pub(crate) fn apply_collapse(
     let CollapsePlan { u, v, at, removed } = plan;
     for &t in &removed {
         work.kill_triangle(t);
+        grid.remove(t);
     }
     let star = std::mem::take(&mut work.vtris[u as usize]);
     for t in star {
@@ -414,7 +442,10 @@ fn wall_valence(work: &Work, x: u32, wall: u32) -> (i32, i32) {
         // One closed fan in one wall: as many edges as triangles.
         return (work.vtris[x as usize].len() as i32, 6);
     }
-    let mut others: Vec<u32> = Vec::with_capacity(16);
+    // The neighbours in the wall, on the stack for the usual fan sizes.
+    let mut stack = [0u32; 64];
+    let mut heap: Vec<u32> = Vec::new();
+    let mut count = 0usize;
     let (mut tris, mut angle) = (0i32, 0.0f64);
     let px = work.pos[x as usize];
     for &t in &work.vtris[x as usize] {
@@ -422,14 +453,28 @@ fn wall_valence(work: &Work, x: u32, wall: u32) -> (i32, i32) {
             continue;
         }
         let [y, z] = work.others(t, x);
-        others.extend([y, z]);
+        for w in [y, z] {
+            if count < stack.len() {
+                stack[count] = w;
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&stack);
+                }
+                heap.push(w);
+            }
+            count += 1;
+        }
         tris += 1;
         let (dy, dz) = (sub(work.pos[y as usize], px), sub(work.pos[z as usize], px));
         angle += norm(cross(dy, dz)).atan2(dot(dy, dz));
     }
+    let others: &mut [u32] = if heap.is_empty() {
+        &mut stack[..count]
+    } else {
+        &mut heap
+    };
     others.sort_unstable();
-    others.dedup();
-    let edges = others.len() as i32;
+    let edges = (others.len() - others.windows(2).filter(|w| w[0] == w[1]).count()) as i32;
     let sectors = edges - tris;
     let target = if sectors <= 0 {
         6
@@ -478,7 +523,6 @@ fn flip_delta(
         let after = f64::from(edges + change - target);
         dv += after * after - before * before;
     }
-    let ecc = |t: [[Vec3; 3]; 2]| eccentricity(t[0]) + eccentricity(t[1]);
     let area = |t: [[Vec3; 3]; 2]| {
         t.iter()
             .map(|q| {
@@ -488,9 +532,13 @@ fn flip_delta(
             .sum::<f64>()
     };
     let norm_area = (4.0 * p.mean_area).powi(2).max(f64::MIN_POSITIVE);
-    e.valence * dv
-        + e.eccentricity * (ecc(new) - ecc(old))
-        + e.area * (area(new) - area(old)) / norm_area
+    let partial = e.valence * dv + e.area * (area(new) - area(old)) / norm_area;
+    // Two sine eccentricities in [0, 1] change their sum by at most 2.
+    if partial > 2.0 * e.eccentricity.abs() {
+        return partial;
+    }
+    let ecc = |t: [[Vec3; 3]; 2]| eccentricity(t[0]) + eccentricity(t[1]);
+    partial + e.eccentricity * (ecc(new) - ecc(old))
 }
 
 /// Evaluates the flip of (a, b); `Stale` when it would not lower the energy.
@@ -648,69 +696,5 @@ pub(crate) fn smoothing_target(work: &Work, v: u32) -> Vec3 {
             let d = sub(scale(centre, 1.0 / area), p);
             add(p, sub(d, scale(n, dot(d, n))))
         }
-    }
-}
-
-/// The claim box of moving `v` when every vertex may move towards its target: its
-/// triangles over the positions and targets of their vertices.
-pub(crate) fn move_box(work: &Work, targets: &[Vec3], v: u32) -> Option<Box3> {
-    if !work.valive[v as usize] || work.kind[v as usize] == Kind::Corner {
-        return None;
-    }
-    let points = work.vtris[v as usize]
-        .iter()
-        .flat_map(|&t| work.tris[t as usize])
-        .flat_map(|x| [work.pos[x as usize], targets[x as usize]]);
-    Some(bounding_box(points))
-}
-
-/// A planned move.
-#[derive(Debug)]
-pub(crate) struct MovePlan {
-    v: u32,
-    at: Vec3,
-}
-
-/// Evaluates moving `v` towards `target` (full step, then half of it).
-pub(crate) fn eval_move(
-    work: &Work,
-    grid: &Grid,
-    p: &Params,
-    v: u32,
-    target: Vec3,
-    claimed: &Box3,
-) -> Outcome<MovePlan> {
-    let from = work.pos[v as usize];
-    if norm(sub(target, from)) <= p.min_move {
-        return Outcome::Stale;
-    }
-    let star = &work.vtris[v as usize];
-    let mut last = Outcome::Stale;
-    for step in [1.0, 0.5] {
-        let at = add(from, scale(sub(target, from), step));
-        let change = Change {
-            replaced: star.clone(),
-            new: star.iter().map(|&t| work.tris[t as usize]).collect(),
-            reference: star.iter().map(|&t| unit_normal(work, t)).collect(),
-            moved: vec![(v, at)],
-        };
-        match verdict(
-            check(work, grid, &change, &p.limits, claimed),
-            MovePlan { v, at },
-        ) {
-            Outcome::Refuse(r) => last = Outcome::Refuse(r),
-            other => return other,
-        }
-    }
-    last
-}
-
-/// Applies a move.
-pub(crate) fn apply_move(work: &mut Work, grid: &mut Grid, plan: MovePlan) {
-    let MovePlan { v, at } = plan;
-    work.pos[v as usize] = at;
-    for i in 0..work.vtris[v as usize].len() {
-        let t = work.vtris[v as usize][i];
-        grid.update(t, bounding_box(work.points(t)));
     }
 }
