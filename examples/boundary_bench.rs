@@ -149,7 +149,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     // Shuffle so that consecutive queries are unrelated (as a mesh's vertex order may be).
-    for i in (1..if std::env::var("NOSHUF").is_ok() {0} else {wall_queries.len()}).rev() {
+    for i in (1..if std::env::var("NOSHUF").is_ok() {
+        0
+    } else {
+        wall_queries.len()
+    })
+        .rev()
+    {
         let j = rng.below(i as u64 + 1) as usize;
         wall_queries.swap(i, j);
     }
@@ -451,9 +457,14 @@ fn peak_rss_kb() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM"))
-                .and_then(|l| l["VmHWM:".len()..].trim().trim_end_matches("kB").trim().parse().ok())
+            s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| {
+                l["VmHWM:".len()..]
+                    .trim()
+                    .trim_end_matches("kB")
+                    .trim()
+                    .parse()
+                    .ok()
+            })
         })
         .unwrap_or(0)
 }

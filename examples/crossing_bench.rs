@@ -16,7 +16,10 @@ fn main() {
         );
         let t = Instant::now();
         let n = local_all(&mesh);
-        println!("  local check of all: {n} pairs in {:.4} s", t.elapsed().as_secs_f64());
+        println!(
+            "  local check of all: {n} pairs in {:.4} s",
+            t.elapsed().as_secs_f64()
+        );
     }
 }
 

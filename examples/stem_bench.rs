@@ -73,7 +73,9 @@ fn scores(
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().expect("usage: stem_bench IMAGE [key=value ...] [-- ...]");
+    let path = args
+        .first()
+        .expect("usage: stem_bench IMAGE [key=value ...] [-- ...]");
     let t = Instant::now();
     let volume = load(path, &LoadOptions::default()).unwrap();
     let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none()).unwrap();
@@ -125,7 +127,13 @@ fn main() {
                 get(Estimator::TriangleAreaDeviation),
             );
         };
-        let (mesh, r) = match enhance_observed(&draco, Some(image), &options, &Progress::none(), &mut observe) {
+        let (mesh, r) = match enhance_observed(
+            &draco,
+            Some(image),
+            &options,
+            &Progress::none(),
+            &mut observe,
+        ) {
             Ok(x) => x,
             Err(e) => {
                 println!("STEM {run:?} failed: {}", e.message);

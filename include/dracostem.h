@@ -517,6 +517,109 @@ typedef struct dracostem_quality_summary {
 } dracostem_quality_summary;
 
 /**
+ * Figures of the last STEM run on a mesh, stage by stage (counts and wall-clock seconds),
+ * filled by `dracostem_mesh_stem_report`.
+ */
+typedef struct dracostem_stem_report {
+  /**
+   * Target edge length used, µm.
+   */
+  double edge_length;
+  /**
+   * Intersecting triangle pairs of the input mesh.
+   */
+  uint64_t input_crossings;
+  /**
+   * Triangles after the 1→4 split (0 when skipped).
+   */
+  uint64_t split_triangles;
+  /**
+   * Seconds of the split.
+   */
+  double split_seconds;
+  /**
+   * Remeshing: edges split.
+   */
+  uint64_t remesh_splits;
+  /**
+   * Remeshing: edges collapsed.
+   */
+  uint64_t remesh_collapses;
+  /**
+   * Remeshing: edges flipped.
+   */
+  uint64_t remesh_flips;
+  /**
+   * Seconds of the remeshing.
+   */
+  double remesh_seconds;
+  /**
+   * Image boundary samples indexed for the attachment (0 without an image).
+   */
+  uint64_t attach_samples;
+  /**
+   * Seconds to build the image boundary index.
+   */
+  double attach_seconds;
+  /**
+   * Projection onto the tissue surface: moves undone by the embedding guard.
+   */
+  uint64_t project_rejected;
+  /**
+   * Seconds of the projection.
+   */
+  double project_seconds;
+  /**
+   * Optimization passes run.
+   */
+  uint64_t optimize_passes;
+  /**
+   * Optimization: vertex moves shortened by the embedding guard.
+   */
+  uint64_t optimize_shortened;
+  /**
+   * Optimization: vertex moves undone by the embedding guard.
+   */
+  uint64_t optimize_rejected;
+  /**
+   * Optimization: edge flips.
+   */
+  uint64_t optimize_flips;
+  /**
+   * Seconds of the optimization.
+   */
+  double optimize_seconds;
+  /**
+   * Seconds of the untangling stages.
+   */
+  double untangle_seconds;
+  /**
+   * Seconds of the remeshing after the optimization (the polish).
+   */
+  double polish_seconds;
+  /**
+   * Triangles of the result.
+   */
+  uint64_t triangles;
+  /**
+   * Vertices of the result.
+   */
+  uint64_t vertices;
+  /**
+   * Cells of the result.
+   */
+  uint64_t cells;
+  /**
+   * Intersecting triangle pairs of the result.
+   */
+  uint64_t crossing_triangle_pairs;
+  /**
+   * Seconds of the whole step.
+   */
+  double seconds;
+} dracostem_stem_report;
+
+/**
  * Counts of an analysed tissue, filled by `dracostem_tissue_info`.
  */
 typedef struct dracostem_tissue_summary {
@@ -1176,7 +1279,15 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * integer, default 3), `triangulation` (star/cdt), `delaunay_z_scale` (positive, default 1),
  * `carve_erosion_radius` (µm, default 0.6), `carve_maximal_distance` (µm or "auto"),
  * `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint`,
- * `surface_push` and `untangle` (true/false, default true). An unknown key or a malformed value gives
+ * `surface_push` and `untangle` (true/false, default true), and the STEM keys
+ * `stem_edge_length` (µm or "auto"), `stem_triangles_per_cell`, `stem_split`,
+ * `stem_remesh_iterations`, `stem_project_surface`, `stem_iterations`, `stem_sigma`,
+ * `stem_sigma_decay`, `stem_taubin_sigma`, `stem_weight_taubin`, `stem_weight_laplacian`,
+ * `stem_weight_planarization`, `stem_weight_epidermis_planarization`,
+ * `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
+ * `stem_attach_max_distance`, `stem_flip_passes`, `stem_flip_valence_weight`,
+ * `stem_smoothing_iterations`, `stem_untangle_rounds` (see the README for their defaults
+ * and meaning). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety
@@ -1316,6 +1427,53 @@ const char *dracostem_quality_last_error(const struct dracostem_quality *quality
 const char *dracostem_status_str(int32_t status);
 
 /**
+ * Enhances `mesh` in place with STEM (remeshing to the target edge length, forces, image
+ * attachment, flips, with every move checked so that no two triangles come to
+ * intersect), against the image of `tissue` (NULL: without the image terms — no
+ * attachment, no surface projection, no corner targets). Options: the `stem_*` keys of
+ * `dracostem_options_set` (NULL: defaults). On success the mesh is replaced and its STEM
+ * report is readable with `dracostem_mesh_stem_report`; on failure or cancellation the
+ * mesh is unchanged. A mesh that is not a valid tissue complex (open or inside-out cells,
+ * a triangle with the same label on both sides...) fails with
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and a message naming what is wrong where.
+ *
+ * # Safety
+ * `mesh` must be a live mesh; `tissue` and `options` NULL or live; `progress` NULL or a
+ * valid function.
+ */
+dracostem_status dracostem_mesh_enhance(struct dracostem_mesh *mesh,
+                                        const struct dracostem_tissue *tissue,
+                                        const struct dracostem_options *options,
+                                        dracostem_progress_fn progress,
+                                        void *userdata);
+
+/**
+ * Fills `*report` with the figures of the last STEM run that produced `mesh`
+ * (`dracostem_mesh_enhance`, or `dracostem_tissue_mesh` with method draco-stem).
+ * `DRACOSTEM_STATUS_NOT_AVAILABLE` when the mesh was not made by STEM.
+ *
+ * # Safety
+ * `mesh` must be a live mesh; `report` writable.
+ */
+dracostem_status dracostem_mesh_stem_report(const struct dracostem_mesh *mesh,
+                                            struct dracostem_stem_report *report);
+
+/**
+ * Reads a mesh file into a new mesh handle in `*out`: a PLY in the cell-complex
+ * convention (the format `dracostem_mesh_write` writes, ASCII or binary; faces with two
+ * cell labels). The mesh is checked: a file that is not a valid tissue complex fails with
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT` (or `DRACOSTEM_STATUS_BAD_FORMAT` when it cannot be
+ * parsed) and a message saying what is wrong where; the error message goes to `options`
+ * (may be NULL).
+ *
+ * # Safety
+ * `path` must be a NUL-terminated string; `options` NULL or live; `out` writable.
+ */
+dracostem_status dracostem_mesh_read(const char *path,
+                                     const struct dracostem_options *options,
+                                     struct dracostem_mesh **out);
+
+/**
  * Analyses `image` (cells, walls, junctions, corners, layers; one parallel,
  * deterministic voxel pass) into a new tissue in `*out`. `options` may be NULL
  * (defaults) and receives the error message (an image with only background:
@@ -1420,8 +1578,10 @@ dracostem_status dracostem_tissue_wall_area(const struct dracostem_tissue *tissu
  * (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
  * available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
  * and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
- * voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and
- * receives the error message. `progress` may be
+ * voronoi, draco or layers; with the suffix `-stem`, e.g. `draco-stem`, the mesh is then
+ * enhanced by STEM as `dracostem_mesh_enhance` does, and its report is readable with
+ * `dracostem_mesh_stem_report`), the seed, `optimize_cycles`, `triangulation` and the
+ * `stem_*` parameters, and receives the error message. `progress` may be
  * NULL; returning 0 cancels (`DRACOSTEM_STATUS_CANCELLED`, no mesh). `*out` receives a
  * new mesh (free it with `dracostem_mesh_free`), written only on success.
  *

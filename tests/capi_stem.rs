@@ -300,8 +300,9 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
         )
     };
     assert_eq!(status, dracostem_status::Ok);
-    let status =
-        unsafe { dracostem_mesh_enhance(from_arrays, ptr::null(), ptr::null(), None, ptr::null_mut()) };
+    let status = unsafe {
+        dracostem_mesh_enhance(from_arrays, ptr::null(), ptr::null(), None, ptr::null_mut())
+    };
     assert_eq!(status, dracostem_status::Ok, "{}", mesh_error(from_arrays));
     let r = report(from_arrays);
     assert_eq!(r.attach_samples, 0, "no image, no attachment");
@@ -352,7 +353,11 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     let before = arrays(open);
     let status = unsafe { dracostem_mesh_enhance(open, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::InvalidArgument);
-    assert!(mesh_error(open).contains("valid tissue mesh"), "{}", mesh_error(open));
+    assert!(
+        mesh_error(open).contains("valid tissue mesh"),
+        "{}",
+        mesh_error(open)
+    );
     assert_eq!(arrays(open), before);
     unsafe {
         dracostem_options_free(o);

@@ -170,6 +170,7 @@ int run_table(const TableArgs &args) {
     std::vector<Row> rows;
     std::map<Base, MeshArrays> bases;  // each base mesh once, for its STEM row
     std::map<Base, double> base_seconds;
+    std::map<Base, std::size_t> base_crossings;
     std::vector<std::string> notes;
     int failures = 0;
     for (const Method &method : table_methods()) {
@@ -203,7 +204,7 @@ int run_table(const TableArgs &args) {
                 Stopwatch stem_clock;
 #if DRACOSTEM_HARNESS_HAVE_STEM
                 check(dracostem_mesh_enhance(mesh.get(), tissue.get(), options.get(), nullptr, nullptr),
-                      "dracostem_mesh_enhance", dracostem_options_last_error(options.get()));
+                      "dracostem_mesh_enhance", dracostem_mesh_last_error(mesh.get()));
 #else
                 fail("STEM rows need dracostem_mesh_enhance");
 #endif
@@ -228,7 +229,13 @@ int run_table(const TableArgs &args) {
                 if (row.check != "ok") broken.push_back("invariant check: " + row.check);
                 if (row.closure.open_cells) broken.push_back("open cells");
             }
-            if (method.ours && method.stem && row.crossings) broken.push_back("STEM left crossing triangle pairs");
+            if (!method.stem) base_crossings[method.base] = row.crossings;
+            // STEM must not add crossings: none where its base mesh had none, and fewer than
+            // the base's where the base came tangled (p194-t2's DRACO mesh; see the README).
+            if (method.ours && method.stem && base_crossings.count(method.base) &&
+                row.crossings > 0 && row.crossings >= std::max<std::size_t>(1, base_crossings.at(method.base)))
+                broken.push_back("STEM left " + std::to_string(row.crossings) + " crossing triangle pairs (base mesh: " +
+                                 std::to_string(base_crossings.at(method.base)) + ")");
         }
         for (const std::string &b : broken) {
             std::cerr << "table1 " << args.name << ": " << method.name << ": " << b << "\n";

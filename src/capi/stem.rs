@@ -49,7 +49,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "stem_taubin_sigma",
         "Gaussian width of the Taubin weights, µm (default 10)",
     ),
-    ("stem_weight_taubin", "weight of Taubin smoothing (default 0.65)"),
+    (
+        "stem_weight_taubin",
+        "weight of Taubin smoothing (default 0.65)",
+    ),
     (
         "stem_weight_laplacian",
         "weight of the Laplacian along junction lines (default 0.7)",
@@ -80,7 +83,7 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_flip_passes",
-        "greedy edge-flip passes after each iteration, 0 for none (default 3)",
+        "greedy edge-flip passes after each optimization pass, 0 for none (default 0: the polish remeshing flips)",
     ),
     (
         "stem_flip_valence_weight",

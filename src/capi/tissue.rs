@@ -359,7 +359,9 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
                 corners: input.corners,
             };
             let (mesh, report) = enhance(&output.mesh, Some(image), &values.stem, &progress)?;
-            out.write(ffi::new_handle::<dracostem_mesh>(MeshValue::enhanced(mesh, report)));
+            out.write(ffi::new_handle::<dracostem_mesh>(MeshValue::enhanced(
+                mesh, report,
+            )));
         } else {
             out.write(mesh_handle(output.mesh));
         }

@@ -63,7 +63,8 @@ pub struct StemOptions {
     pub project_surface: bool,
     /// The optimization loop (iterations, step, weights, attachment distance).
     pub optimize: OptimizeOptions,
-    /// Greedy flip passes after each optimization pass (0: no flips; reference 3).
+    /// Greedy flip passes after each optimization pass (0: none, the polish remeshing flips
+    /// instead; the reference flips 3 passes here).
     pub flip_passes: usize,
     /// Weight of the valence term of the flip energy (reference `neighborhood` 0.65).
     pub flip_valence_weight: f64,
@@ -86,7 +87,7 @@ impl Default for StemOptions {
             remesh_iterations: 5,
             project_surface: true,
             optimize: OptimizeOptions::default(),
-            flip_passes: 3,
+            flip_passes: 0,
             flip_valence_weight: 0.65,
             polish_iterations: 2,
             smoothing_iterations: 0,
@@ -201,7 +202,9 @@ fn validate(options: &StemOptions) -> Result<()> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(Error::invalid(format!("STEM option {name} must be positive, got {v}")))
+            Err(Error::invalid(format!(
+                "STEM option {name} must be positive, got {v}"
+            )))
         }
     };
     if let Some(l) = options.edge_length {
@@ -588,7 +591,10 @@ fn untangle(
         if tolerated.is_empty() {
             break;
         }
-        progress.report("stem untangle", round as f64 / options.untangle_rounds as f64)?;
+        progress.report(
+            "stem untangle",
+            round as f64 / options.untangle_rounds as f64,
+        )?;
         let region = tangled_region(mesh, &topo, tolerated, rings);
         let mut free = vec![false; mesh.triangles.len()];
         for &v in &region {
@@ -619,7 +625,8 @@ fn untangle(
                 continue;
             }
             let mean = scale(
-                nbrs.iter().fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
+                nbrs.iter()
+                    .fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
                 1.0 / nbrs.len() as f64,
             );
             let labels = topo.vertex_labels.row(v);

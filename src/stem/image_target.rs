@@ -173,7 +173,11 @@ struct BinGrid {
 }
 
 fn low_mask(bits: u32) -> u64 {
-    if bits == 0 { 0 } else { u64::MAX >> (64 - bits) }
+    if bits == 0 {
+        0
+    } else {
+        u64::MAX >> (64 - bits)
+    }
 }
 
 impl BinGrid {
@@ -669,7 +673,15 @@ impl ImageBoundary {
     /// Calls `f(bin index, bx)` for the bins of `g` in row (by, bz) (inside the group's
     /// bounding box) with bx in `x0..=x1` (also inside).
     #[inline]
-    fn for_row(&self, g: &Group, by: u64, bz: u64, x0: u64, x1: u64, mut f: impl FnMut(usize, u64)) {
+    fn for_row(
+        &self,
+        g: &Group,
+        by: u64,
+        bz: u64,
+        x0: u64,
+        x1: u64,
+        mut f: impl FnMut(usize, u64),
+    ) {
         if g.cells != NO_CELLS {
             let nx = g.hi[0] - g.lo[0] + 1;
             let ny = g.hi[1] - g.lo[1] + 1;
@@ -935,7 +947,11 @@ fn dist2(p: [f64; 3], x: [f64; 3]) -> f64 {
 #[inline(always)]
 fn sample_half(base: [u64; 3], s: u16) -> [u64; 3] {
     let s = s as u64;
-    [base[0] + (s & 15), base[1] + ((s >> 4) & 15), base[2] + ((s >> 8) & 15)]
+    [
+        base[0] + (s & 15),
+        base[1] + ((s >> 4) & 15),
+        base[2] + ((s >> 8) & 15),
+    ]
 }
 
 /// The best sample so far: the first one within `d2` is taken, later ones when strictly
@@ -979,7 +995,14 @@ impl MomentLanes {
     /// Adds the first `valid` of the packed in-bin offsets `s` (relative to the centre at
     /// `rel` half-voxels from the bin origin; `h` = half voxel size).
     #[inline(always)]
-    fn add(&mut self, s: &[i32; MOMENT_LANES], rel: [f32; 3], h: [f32; 3], inv_r2: f32, valid: usize) {
+    fn add(
+        &mut self,
+        s: &[i32; MOMENT_LANES],
+        rel: [f32; 3],
+        h: [f32; 3],
+        inv_r2: f32,
+        valid: usize,
+    ) {
         for l in 0..MOMENT_LANES {
             let qx = ((s[l] & 15) as f32 - rel[0]) * h[0];
             let qy = (((s[l] >> 4) & 15) as f32 - rel[1]) * h[1];
@@ -1254,11 +1277,11 @@ impl Part {
     /// Sorts the packed sample positions and splits them into bins.
     fn from_positions(mut positions: Vec<u64>) -> Part {
         if std::env::var("NOSORT").is_err() {
-        if positions.len() > 1 << 16 {
-            positions.par_sort_unstable();
-        } else {
-            positions.sort_unstable();
-        }
+            if positions.len() > 1 << 16 {
+                positions.par_sort_unstable();
+            } else {
+                positions.sort_unstable();
+            }
         }
         let mut part = Part {
             samples: Vec::with_capacity(positions.len()),
@@ -1396,7 +1419,15 @@ impl SlabScan<'_> {
             let v = wa[0];
             if !(all_equal(&wa, v) && all_equal(&wb, v) && all_equal(&wc, v) && all_equal(&wd, v)) {
                 for p in 0..CHUNK {
-                    let n = [wa[p + 1], wb[p], wb[p + 1], wc[p], wc[p + 1], wd[p], wd[p + 1]];
+                    let n = [
+                        wa[p + 1],
+                        wb[p],
+                        wb[p + 1],
+                        wc[p],
+                        wc[p + 1],
+                        wd[p],
+                        wd[p + 1],
+                    ];
                     self.interior_voxel(wa[p], n, i + p, j, k);
                 }
             }
@@ -1554,9 +1585,7 @@ fn build_samples<T: Label>(
 ) -> ImageBoundary {
     let mut out = ImageBoundary::empty(volume, options);
     let shape = volume.shape();
-    let count = shape
-        .iter()
-        .try_fold(1usize, |acc, &n| acc.checked_mul(n));
+    let count = shape.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
     if data.is_empty() || count != Some(data.len()) {
         return out;
     }
@@ -1706,8 +1735,6 @@ fn append_group(out: &mut ImageBoundary, parts: Vec<Part>) -> Group {
     group
 }
 
-
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1768,7 +1795,10 @@ mod tests {
                 let ib = ImageBoundary::build(&volume, &options(mode, 4));
                 assert!(ib.has_wall([3, 2]) && ib.has_wall([2, 3]));
                 let r = ib.smoothing_radius();
-                assert!((r - 1.25).abs() < 1e-12, "default radius 2.5 voxels of 0.5 µm");
+                assert!(
+                    (r - 1.25).abs() < 1e-12,
+                    "default radius 2.5 voxels of 0.5 µm"
+                );
                 let mut rng = Rng::new(7);
                 for _ in 0..300 {
                     let x = [
@@ -1806,11 +1836,20 @@ mod tests {
         assert!(!ib.has_wall([2, 4]) && ib.wall_target([2, 4], x, 100.0).is_none());
         assert!(ib.wall_target([2, 99], x, 100.0).is_none());
         assert!(ib.wall_target([2, 2], x, 100.0).is_none());
-        assert!(ib.wall_target([2, 3], [f64::NAN, 0.0, 0.0], 100.0).is_none());
-        assert!(ib.wall_target([2, 3], [f64::INFINITY, 0.0, 0.0], 100.0).is_none());
+        assert!(
+            ib.wall_target([2, 3], [f64::NAN, 0.0, 0.0], 100.0)
+                .is_none()
+        );
+        assert!(
+            ib.wall_target([2, 3], [f64::INFINITY, 0.0, 0.0], 100.0)
+                .is_none()
+        );
         assert!(ib.wall_target([2, 3], x, -1.0).is_none());
         assert!(ib.wall_target([2, 3], x, f64::NAN).is_none());
-        assert!(ib.wall_target([2, 3], [-1e300, 1e300, 0.0], f64::INFINITY).is_some());
+        assert!(
+            ib.wall_target([2, 3], [-1e300, 1e300, 0.0], f64::INFINITY)
+                .is_some()
+        );
         assert!(!ib.has_junction([2, 3, 4]));
         assert!(ib.junction_target([2, 3, 4], x, 100.0).is_none());
         assert!(ib.junction_target([2, 2, 3], x, 100.0).is_none());
@@ -1844,13 +1883,19 @@ mod tests {
                 let t = ib.surface_target(x, 2.0).unwrap();
                 assert_eq!(ib.wall_target([2, 1], x, 2.0), Some(t));
                 let err = norm(sub(t, centre)) - radius;
-                assert!(err.abs() <= 0.5 * v, "{mode:?}: {x:?} -> {t:?}, error {err}");
+                assert!(
+                    err.abs() <= 0.5 * v,
+                    "{mode:?}: {x:?} -> {t:?}, error {err}"
+                );
                 sum2 += err * err;
             }
             rms.push((sum2 / n as f64).sqrt());
         }
         // The smoothed targets are much closer to the sphere than the staircase.
-        assert!(rms[1] < 0.5 * rms[0] && rms[2] < 0.5 * rms[0], "rms {rms:?}");
+        assert!(
+            rms[1] < 0.5 * rms[0] && rms[2] < 0.5 * rms[0],
+            "rms {rms:?}"
+        );
         assert!(rms[2] < 0.15 * v, "rms {rms:?}");
     }
 
@@ -1892,7 +1937,10 @@ mod tests {
             }
             rms.push((sum2 / count as f64).sqrt());
         }
-        assert!(rms[1] < 0.5 * rms[0] && rms[2] < 0.5 * rms[0], "rms {rms:?}");
+        assert!(
+            rms[1] < 0.5 * rms[0] && rms[2] < 0.5 * rms[0],
+            "rms {rms:?}"
+        );
         assert!(rms[2] < 0.1 * v, "rms {rms:?}");
     }
 
@@ -1928,7 +1976,10 @@ mod tests {
                         rng.uniform(-0.5, 3.5),
                     ];
                     let t = ib.junction_target([3, 4, 2], x, 3.0).unwrap();
-                    assert!((t[0] - lx).abs() < 1e-9 && (t[1] - ly).abs() < 1e-9, "{t:?}");
+                    assert!(
+                        (t[0] - lx).abs() < 1e-9 && (t[1] - ly).abs() < 1e-9,
+                        "{t:?}"
+                    );
                     // The cube centres run from z = 0.25 to 3.25 µm.
                     assert!(t[2] >= 0.25 - 1e-9 && t[2] <= 3.25 + 1e-9, "{t:?}");
                     if mode == Smoothing::Fit && x[2] > 0.25 + r && x[2] < 3.25 - r {
@@ -1940,8 +1991,14 @@ mod tests {
                 }
                 // With the background: the cubes based on plane 6 that hold 1, 2 and 3.
                 let t = ib.junction_target([3, 1, 2], [0.2, 1.0, 3.0], 2.0).unwrap();
-                assert!((t[1] - ly).abs() < 1e-9 && (t[2] - 3.25).abs() < 1e-9, "{t:?}");
-                assert!(ib.junction_target([3, 1, 2], [0.2, 1.0, 3.0], 0.1).is_none());
+                assert!(
+                    (t[1] - ly).abs() < 1e-9 && (t[2] - 3.25).abs() < 1e-9,
+                    "{t:?}"
+                );
+                assert!(
+                    ib.junction_target([3, 1, 2], [0.2, 1.0, 3.0], 0.1)
+                        .is_none()
+                );
                 let s = ib.surface_target([1.0, 1.0, 4.0], 1.0).unwrap();
                 assert!((s[2] - 3.25).abs() < 1e-9, "{s:?}");
             }
@@ -1959,7 +2016,11 @@ mod tests {
             let nearest = (0..seeds)
                 .min_by(|&a, &b| dist2(points[a], p).total_cmp(&dist2(points[b], p)))
                 .unwrap_or(0);
-            if nearest == 0 { 1 } else { 1000 + nearest as u32 * 7919 }
+            if nearest == 0 {
+                1
+            } else {
+                1000 + nearest as u32 * 7919
+            }
         })
     }
 
@@ -1988,7 +2049,10 @@ mod tests {
                                 (j + b) as f64 * vs[1] / 2.0,
                                 (k + c) as f64 * vs[2] / 2.0,
                             ];
-                            walls.entry([l.min(m), l.max(m)]).or_insert_with(Vec::new).push(p);
+                            walls
+                                .entry([l.min(m), l.max(m)])
+                                .or_insert_with(Vec::new)
+                                .push(p);
                         }
                     }
                     if i + 1 < nx && j + 1 < ny && k + 1 < nz {
@@ -2041,7 +2105,10 @@ mod tests {
         let extent = [41.0 * vs[0], 37.0 * vs[1], 23.0 * vs[2]];
         for bin in [2, 4, 8] {
             let ib = ImageBoundary::build(&volume, &options(Smoothing::Nearest, bin));
-            assert_eq!(ib.pairs().collect::<Vec<_>>(), walls.keys().copied().collect::<Vec<_>>());
+            assert_eq!(
+                ib.pairs().collect::<Vec<_>>(),
+                walls.keys().copied().collect::<Vec<_>>()
+            );
             assert_eq!(ib.triples(), junctions.keys().copied().collect::<Vec<_>>());
             let s = ib.stats();
             assert_eq!(s.faces, walls.values().map(|v| v.len() as u64).sum::<u64>());
@@ -2064,8 +2131,7 @@ mod tests {
             let pairs: Vec<&[u32; 2]> = walls.keys().collect();
             let triples: Vec<&[u32; 3]> = junctions.keys().collect();
             for q in 0..1500 {
-                let x: [f64; 3] =
-                    std::array::from_fn(|a| rng.uniform(-1.0, extent[a] + 1.0));
+                let x: [f64; 3] = std::array::from_fn(|a| rng.uniform(-1.0, extent[a] + 1.0));
                 let max_d = [0.3, 1.0, 3.0, f64::INFINITY][q % 4];
                 let check = |got: Option<[f64; 3]>, samples: &[[f64; 3]]| {
                     let want = brute_nearest(samples, x);
@@ -2099,8 +2165,10 @@ mod tests {
         for _ in 0..1000 {
             let x: [f64; 3] = std::array::from_fn(|_| rng.uniform(0.0, 9.0));
             let pair = pairs[rng.below(pairs.len() as u64) as usize];
-            let t: Vec<Option<[f64; 3]>> =
-                indexes.iter().map(|ib| ib.wall_target(pair, x, 2.0)).collect();
+            let t: Vec<Option<[f64; 3]>> = indexes
+                .iter()
+                .map(|ib| ib.wall_target(pair, x, 2.0))
+                .collect();
             for other in &t[1..] {
                 match (t[0], *other) {
                     // f32 sums in another order: equal to ~1e-7 µm.
@@ -2142,7 +2210,11 @@ mod tests {
         let s = one.stats();
         assert_eq!(s.pairs, a.walls.len());
         assert_eq!(s.triples, a.junctions.len());
-        let faces: u64 = a.walls.iter().map(|w| w.face_counts.iter().sum::<u64>()).sum();
+        let faces: u64 = a
+            .walls
+            .iter()
+            .map(|w| w.face_counts.iter().sum::<u64>())
+            .sum();
         assert_eq!(s.faces, faces);
         let cubes: u64 = a.junctions.iter().map(|j| j.cubes as u64).sum();
         assert_eq!(s.junction_samples, cubes);
@@ -2155,7 +2227,10 @@ mod tests {
                 (p, [x[0] + 0.3, x[1] - 0.2, x[2] + 0.1])
             })
             .collect();
-        let seq: Vec<_> = queries.iter().map(|&(p, x)| one.wall_target(p, x, 2.0)).collect();
+        let seq: Vec<_> = queries
+            .iter()
+            .map(|&(p, x)| one.wall_target(p, x, 2.0))
+            .collect();
         let par: Vec<_> = queries
             .par_iter()
             .map(|&(p, x)| one.wall_target(p, x, 2.0))
@@ -2192,9 +2267,15 @@ mod tests {
             }
         }
         // A single row and extreme labels.
-        let row = volume_of([9, 1, 1], [0.2; 3], 0, 4, |i, _, _| {
-            if i < 4 { u32::MAX } else { 0 }
-        });
+        let row = volume_of(
+            [9, 1, 1],
+            [0.2; 3],
+            0,
+            4,
+            |i, _, _| {
+                if i < 4 { u32::MAX } else { 0 }
+            },
+        );
         let ib = ImageBoundary::build(&row, &BoundaryOptions::default());
         let t = ib.surface_target([5.0, 3.0, -2.0], f64::INFINITY).unwrap();
         assert!(norm(sub(t, [0.7, 0.0, 0.0])) < 1e-9, "{t:?}");
@@ -2219,11 +2300,20 @@ mod tests {
         // Eigenvalues 0.1 along (1, 1, 0)/√2, 1 along (1, −1, 0)/√2 and 5 along z.
         let m = [0.55, 0.55, 5.0, -0.45, 0.0, 0.0];
         let (n, ev) = smallest_eigen(m).unwrap();
-        assert!((n[0].abs() - 0.5f64.sqrt()).abs() < 1e-3 && (n[0] - n[1]).abs() < 1e-3, "{n:?}");
-        assert!((ev[0] - 0.1).abs() < 1e-4 && (ev[1] - 1.0).abs() < 1e-4, "{ev:?}");
+        assert!(
+            (n[0].abs() - 0.5f64.sqrt()).abs() < 1e-3 && (n[0] - n[1]).abs() < 1e-3,
+            "{n:?}"
+        );
+        assert!(
+            (ev[0] - 0.1).abs() < 1e-4 && (ev[1] - 1.0).abs() < 1e-4,
+            "{ev:?}"
+        );
         let (u, ev) = largest_eigen(m).unwrap();
         assert!((u[2].abs() - 1.0).abs() < 1e-9 && (ev[2] - 5.0).abs() < 1e-9);
-        assert!((ev[0] - 0.1).abs() < 1e-9 && (ev[1] - 1.0).abs() < 1e-9, "{ev:?}");
+        assert!(
+            (ev[0] - 0.1).abs() < 1e-9 && (ev[1] - 1.0).abs() < 1e-9,
+            "{ev:?}"
+        );
         assert!(smallest_eigen([0.0; 6]).is_none() && largest_eigen([0.0; 6]).is_none());
     }
 }

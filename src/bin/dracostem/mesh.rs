@@ -113,7 +113,11 @@ fn method_name(method: Method, stem: bool) -> String {
         Method::Draco => "draco",
         Method::Layers => "layers",
     };
-    if stem { format!("{base}-stem") } else { base.to_string() }
+    if stem {
+        format!("{base}-stem")
+    } else {
+        base.to_string()
+    }
 }
 
 fn triangulation(args: &Args) -> Result<InterfaceTriangulation, CliError> {

@@ -97,7 +97,10 @@ pub fn add_seconds(seconds: &mut Json, r: &StemReport) {
     seconds.push("stem_project", r.project.1);
     seconds.push("stem_optimize", r.optimize.seconds);
     seconds.push("stem_polish", r.polish.seconds);
-    seconds.push("stem_untangle", r.untangle_input.seconds + r.untangle.seconds);
+    seconds.push(
+        "stem_untangle",
+        r.untangle_input.seconds + r.untangle.seconds,
+    );
     seconds.push("stem", r.seconds);
 }
 
