@@ -13,7 +13,9 @@ use crate::{Error, ErrorKind, Result};
 /// The closed, consistently oriented adjacency complex.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedComplex {
-    /// Index of the exterior vertex (= the number of cells).
+    /// Index of the first exterior vertex (= the number of cells): every vertex from it on
+    /// stands for the exterior. [`close_with_exterior`] adds one; the closure of a cell
+    /// sheet (`draco::sheet`) adds several (its two sides and its rim).
     pub exterior: u32,
     /// Oriented tetrahedra: first the inner ones (input order), then one per boundary
     /// triangle with the exterior as last vertex.
@@ -104,6 +106,13 @@ fn remainder_in_orientation(t: [u32; 4], a: u32, b: u32) -> Option<[u32; 2]> {
     Some(if inversions % 2 == 0 { [x, y] } else { [y, x] })
 }
 
+impl ClosedComplex {
+    /// Whether vertex `v` stands for the exterior.
+    pub fn is_exterior(&self, v: u32) -> bool {
+        v >= self.exterior
+    }
+}
+
 /// One edge of the closed complex with the ring of tetrahedra around it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EdgeRing {
@@ -113,8 +122,9 @@ pub struct EdgeRing {
     pub tetrahedra: Vec<u32>,
 }
 
-/// The rings of tetrahedra around every edge of `closed`, sorted by edge. Fails when a ring
-/// is not a single cycle (a non-manifold edge).
+/// The rings of tetrahedra around every edge of `closed` with a cell end, sorted by edge
+/// (edges between two exterior vertices have no interface and are skipped). Fails when a
+/// ring is not a single cycle (a non-manifold edge).
 pub fn edge_rings(closed: &ClosedComplex) -> Result<Vec<EdgeRing>> {
     let mut around: HashMap<[u32; 2], Vec<u32>> = HashMap::new();
     let mut across: HashMap<[u32; 3], Vec<u32>> = HashMap::new();
@@ -129,7 +139,11 @@ pub fn edge_rings(closed: &ClosedComplex) -> Result<Vec<EdgeRing>> {
             across.entry(sorted3(f)).or_default().push(i as u32);
         }
     }
-    let mut edges: Vec<[u32; 2]> = around.keys().copied().collect();
+    let mut edges: Vec<[u32; 2]> = around
+        .keys()
+        .copied()
+        .filter(|e| !closed.is_exterior(e[0]))
+        .collect();
     edges.sort_unstable();
     let mut rings = Vec::with_capacity(edges.len());
     for [a, b] in edges {

@@ -243,25 +243,103 @@ pub fn dualize(
     }
     let exterior_label = volume.background();
     let closed = close_with_exterior(complex)?;
-    let rings = edge_rings(&closed)?;
     let mask = TissueMask::new(volume, 0.0);
-    let mut positions = dual_positions(&closed, &complex.positions, &mask, options);
-    let label = |v: u32| {
-        if v == closed.exterior {
-            exterior_label
-        } else {
-            complex.labels[v as usize]
-        }
+    let free = dual_positions(&closed, &complex.positions, &mask, options);
+    let vertex_cells = vertex_labels(&closed, &complex.labels, exterior_label);
+    let (positions, moved) = if options.cell_corner_constraint {
+        let mut positions = free.clone();
+        let moved = apply_corner_constraint(
+            &mut positions,
+            &vertex_cells,
+            corners,
+            options.boundary_shrink,
+        );
+        (positions, moved)
+    } else {
+        (free.clone(), vec![false; free.len()])
     };
-    let vertex_cells: Vec<[u32; 4]> = closed
+    let placement = DualPlacement {
+        positions,
+        free,
+        moved,
+        constrained: options.cell_corner_constraint,
+        safe: safe_positions(&closed, &complex.positions),
+        apexes: wall_apexes(&closed, &complex.positions, &mask, options),
+    };
+    dualize_closed(&closed, &complex.labels, exterior_label, placement, options)
+}
+
+/// The sorted labels of the 4 vertices of every tetrahedron of `closed` (the exterior
+/// vertices as `exterior_label`).
+pub(crate) fn vertex_labels(
+    closed: &ClosedComplex,
+    labels: &[u32],
+    exterior_label: u32,
+) -> Vec<[u32; 4]> {
+    closed
         .tetrahedra
         .iter()
         .map(|t| {
-            let mut l = t.map(label);
+            let mut l = t.map(|v| {
+                if closed.is_exterior(v) {
+                    exterior_label
+                } else {
+                    labels[v as usize]
+                }
+            });
             l.sort_unstable();
             l
         })
-        .collect();
+        .collect()
+}
+
+/// Where the dual vertices of a closed complex go: one entry per tetrahedron.
+#[derive(Debug, Clone)]
+pub(crate) struct DualPlacement {
+    /// Positions with the image constraints applied (µm).
+    pub positions: Vec<Vec3>,
+    /// Positions before the constraints: where a constrained vertex goes back when its
+    /// constraint flattens an interface or turns a cell inside out.
+    pub free: Vec<Vec3>,
+    /// Which vertices the constraints moved.
+    pub moved: Vec<bool>,
+    /// Whether constraints were applied (then the constrained vertices that flatten an
+    /// interface or invert a cell are released).
+    pub constrained: bool,
+    /// Fallback positions of the repairs and of the untangling.
+    pub safe: Vec<Vec3>,
+    /// Apex of the outer wall of each cell (see the module comment), `None` for none.
+    pub apexes: Vec<Option<Vec3>>,
+}
+
+/// Dualizes the closed complex `closed` over the cells `labels` (the exterior vertices as
+/// `exterior_label`) with its dual vertices at `placement`: releases the constraints that
+/// flatten interfaces or invert cells, repairs inverted cells, untangles crossing walls
+/// (`options.untangle`) and builds the cell complex.
+pub(crate) fn dualize_closed(
+    closed: &ClosedComplex,
+    labels: &[u32],
+    exterior_label: u32,
+    placement: DualPlacement,
+    options: &DualOptions,
+) -> Result<DualComplex> {
+    let DualPlacement {
+        mut positions,
+        free,
+        moved,
+        constrained,
+        safe,
+        apexes,
+    } = placement;
+    let rings = edge_rings(closed)?;
+    let label = |v: u32| {
+        if closed.is_exterior(v) {
+            exterior_label
+        } else {
+            labels[v as usize]
+        }
+    };
+    let vertex_cells = vertex_labels(closed, labels, exterior_label);
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
     let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
     let mut shape = DualShape {
@@ -270,36 +348,27 @@ pub fn dualize(
         exterior: closed.exterior,
         apex: vec![None; faces.len()],
     };
-    let apexes = wall_apexes(&closed, &complex.positions, &mask, options);
-    shape.centre_bent_walls(&positions, &apexes);
+    shape.centre_bent_walls(&free, &apexes);
     let mut released_corners = 0;
-    if options.cell_corner_constraint {
-        let free = positions.clone();
-        let moved = apply_corner_constraint(
-            &mut positions,
-            &vertex_cells,
-            corners,
-            options.boundary_shrink,
-        );
+    if constrained {
         released_corners = release_degenerate_corners(&mut positions, &free, &moved, &shape);
         shape.centre_bent_walls(&positions, &apexes);
     }
-    let safe = safe_positions(&closed, &complex.positions);
     let mut repaired_vertices = repair_inverted_cells(&mut positions, &safe, &shape);
     if options.untangle {
         repaired_vertices += untangle(&mut positions, &safe, &mut shape, &apexes);
         repaired_vertices += repair_inverted_cells(&mut positions, &safe, &shape);
     }
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
-    let cell_count = complex.positions.len() + 1;
+    let cell_count = labels.len() + 1;
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cell_count];
     for (f, r) in rings.iter().enumerate() {
         for v in r.edge {
-            cells[v as usize].push(f as u32);
+            cells[(v as usize).min(labels.len())].push(f as u32);
         }
     }
     let mut cell_complex = cell_complex(positions.len(), &faces, &cells)?;
-    let mut ids = complex.labels.clone();
+    let mut ids = labels.to_vec();
     ids.push(exterior_label);
     cell_complex.set_ids(3, ids)?;
     check_distinct_positions(&positions)?;
@@ -409,7 +478,7 @@ impl DualShape<'_> {
     /// Indices of the interfaces that bound an inner cell of non-positive volume.
     fn faces_of_inverted_cells(&self, positions: &[Vec3]) -> Vec<usize> {
         let volumes = self.cell_volumes(positions);
-        let inverted = |c: u32| c != self.exterior && volumes[c as usize] <= 0.0;
+        let inverted = |c: u32| c < self.exterior && volumes[c as usize] <= 0.0;
         (0..self.faces.len())
             .filter(|&f| self.face_edges[f].iter().any(|&c| inverted(c)))
             .collect()
@@ -426,7 +495,7 @@ impl DualShape<'_> {
         let mut changed = 0;
         for f in self.faces_of_inverted_cells(positions) {
             let [c, e] = self.face_edges[f];
-            if e != self.exterior || self.apex[f].is_some() {
+            if e < self.exterior || self.apex[f].is_some() {
                 continue;
             }
             if let Some(apex) = apexes[c as usize] {

@@ -431,6 +431,31 @@ pub fn layer_triangle_complex_from(
             ),
         ));
     }
+    Ok(grow_triangles(graph, options))
+}
+
+/// The 2D triangle complex over every cell of `cells` (whatever their layer), grown from
+/// the `walls` between them and the pairs of cells in a common image corner of `corners`
+/// (wall term −1, as the L1–L2 complex does) as [`layer_triangle_complex_from`] grows a
+/// layer's: the complex of a one-cell-thick sheet of cells (`draco::sheet`), where four
+/// cells meeting along a line (a corner of 5 labels) have no wall across the diagonal.
+/// With fewer than 3 cells or no 3 mutually adjacent cells it has no triangle. Walls of
+/// zero area count as adjacencies with a zero wall term (so the weights are geometric only
+/// when every area is 0 and `corners` is empty).
+pub fn triangle_complex_over(
+    cells: &[CellStats],
+    walls: &[Wall],
+    corners: &[Corner],
+    options: &LayerOptions,
+) -> LayerTriangles {
+    grow_triangles(
+        LayerGraph::new(cells, walls, corners, |_| true, true),
+        options,
+    )
+}
+
+/// Grows the triangles of the 3-cliques of `graph`'s adjacencies.
+fn grow_triangles(graph: LayerGraph, options: &LayerOptions) -> LayerTriangles {
     let mut candidates = Vec::new();
     for a in 0..graph.labels.len() as u32 {
         for &b in graph.neighbors[a as usize].iter().filter(|&&b| b > a) {
@@ -444,11 +469,11 @@ pub fn layer_triangle_complex_from(
         }
     }
     let triangles = grow(&TriangleGrowth { graph: &graph }, candidates, options);
-    Ok(LayerTriangles {
+    LayerTriangles {
         labels: graph.labels,
         positions: graph.positions,
         triangles,
-    })
+    }
 }
 
 /// The L1–L2 tetrahedra complex (reference `layered_tetrahedra_topomesh_construction`):

@@ -6,6 +6,7 @@ pub mod closed;
 pub mod dual;
 pub mod mask;
 pub mod pipeline;
+pub mod sheet;
 pub mod triangulate;
 
 /// Vertex index standing for the exterior (a virtual cell) in adjacency tetrahedra.

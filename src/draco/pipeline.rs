@@ -3,9 +3,16 @@
 //! triangulation, or (layers) the L1–L2 tetrahedra complex grown from the image adjacencies
 //! → dualization → triangulation; with per-step timings and progress reporting.
 //!
+//! Two reconstructions ([`Reconstruction`], chosen by [`reconstruction_for`]): the volume
+//! one above, and the sheet one ([`crate::draco::sheet`]) for one-cell-thick tissues
+//! (epidermis-only images, flat sheets, 1 to 3 cells): a triangle complex over the cells
+//! closed by the exterior on both sides, with the same three methods (Voronoi: geometric
+//! triangles; DRACO: grown from the walls and optimized against the L1 corners; layers:
+//! grown from the walls).
+//!
 //! Each step is a public function ([`carved_delaunay`], [`optimize_step`],
-//! [`layered_complex`], [`dual_mesh`]) so that callers (the C API) can run them one by one;
-//! [`reconstruct`] chains them.
+//! [`layered_complex`], [`dual_mesh`], [`sheet_step`], [`sheet_mesh`]) so that callers (the
+//! C API) can run them one by one; [`reconstruct`] chains them.
 //!
 //! The reference shrinks z by 0.7 before the Delaunay step ("extension"), so its complex is
 //! not Delaunay in µm; here the factor is [`DracoOptions::delaunay_z_scale`], default 1
@@ -18,6 +25,10 @@ use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahed
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
+use super::sheet::{
+    SheetComplex, SheetGrowth, SheetOptimizeReport, SheetReport, attach_cells, dualize_sheet,
+    grow_sheet, is_sheet, optimize_sheet,
+};
 use super::triangulate::{InterfaceTriangulation, triangulate};
 use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall};
 use crate::complex::orient3d;
@@ -40,6 +51,36 @@ pub enum Method {
     /// reconstruction): only L1 and L2 cells are meshed; the walls between L2 and the
     /// inner cells face the exterior label.
     Layers,
+}
+
+/// How the tissue is reconstructed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reconstruction {
+    /// A tetrahedral adjacency complex of the cells (the tissue has an inside).
+    #[default]
+    Volume,
+    /// A triangle complex over a one-cell-thick layer of cells, closed by the exterior on
+    /// both sides (epidermis-only images, sheets, 1 to 3 cells; [`crate::draco::sheet`]).
+    Sheet,
+}
+
+impl Reconstruction {
+    /// The name used in reports: `volume` or `sheet`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reconstruction::Volume => "volume",
+            Reconstruction::Sheet => "sheet",
+        }
+    }
+}
+
+/// A cell of the image that is not in the mesh, with the reason.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnmeshedCell {
+    /// The cell label.
+    pub label: u32,
+    /// Why it could not be meshed.
+    pub reason: String,
 }
 
 /// Every parameter of the pipeline, with the reference defaults.
@@ -135,6 +176,18 @@ pub struct DracoOutput {
     pub clean_report: Option<CarveReport>,
     /// Time per step.
     pub timings: StepTimings,
+    /// The reconstruction used.
+    pub reconstruction: Reconstruction,
+    /// The sheet complex ([`Reconstruction::Sheet`]; `complex` then holds its cells and no
+    /// tetrahedron).
+    pub sheet: Option<SheetComplex>,
+    /// Counts of the sheet complex's construction.
+    pub sheet_report: Option<SheetReport>,
+    /// Figures of the sheet optimization (DRACO on a sheet).
+    pub sheet_optimize_report: Option<SheetOptimizeReport>,
+    /// The image cells with at least one wall that are not in the mesh, with the reason
+    /// (sorted by label).
+    pub unmeshed: Vec<UnmeshedCell>,
 }
 
 /// The Delaunay adjacency complex of the cell barycenters (background skipped), with z
@@ -186,7 +239,7 @@ pub fn delaunay_complex(
 }
 
 /// Whether the points are not all coplanar (exact test).
-fn spans_3d(points: &[Vec3]) -> bool {
+pub fn spans_3d(points: &[Vec3]) -> bool {
     let a = points[0];
     let Some(&b) = points.iter().find(|&&p| p != a) else {
         return false;
@@ -358,27 +411,235 @@ fn complex_steps(
     Ok((complex, carve_report, Some(report), Some(clean)))
 }
 
+/// The reconstruction of the tissue of `input` with `method`: [`Reconstruction::Sheet`]
+/// when [`is_sheet`] says it is one cell thick (or has fewer than 4 cells, or coplanar
+/// barycenters), and for [`Method::Layers`] when the image has L1 cells but no L2;
+/// [`Reconstruction::Volume`] otherwise.
+pub fn reconstruction_for(input: DracoInput, method: Method) -> Reconstruction {
+    let background = input.volume.background();
+    if is_sheet(input.cells, input.walls, input.corners, background) {
+        return Reconstruction::Sheet;
+    }
+    let has = |layer: u8| {
+        input
+            .cells
+            .iter()
+            .any(|c| c.label != background && c.layer == layer)
+    };
+    if method == Method::Layers && has(1) && !has(2) {
+        return Reconstruction::Sheet;
+    }
+    Reconstruction::Volume
+}
+
+/// The sheet complex of the tissue of `input` ([`crate::draco::sheet`]): triangles grown
+/// geometrically (Voronoi) or from the walls (DRACO, layers), for DRACO optimized against
+/// the L1 corners (seed [`DracoOptions::seed`]), then the cells in no triangle attached.
+pub fn sheet_step(
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(SheetComplex, SheetReport, Option<SheetOptimizeReport>)> {
+    let mut timings = StepTimings::default();
+    sheet_step_timed(input, options, &Progress::none(), &mut timings)
+}
+
+/// [`sheet_step`] timed into `timings` (growth and attachment as `delaunay`, the flips as
+/// `optimize`).
+fn sheet_step_timed(
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<(SheetComplex, SheetReport, Option<SheetOptimizeReport>)> {
+    let background = input.volume.background();
+    let growth = if options.method == Method::Voronoi {
+        SheetGrowth::Geometry
+    } else {
+        SheetGrowth::Walls
+    };
+    progress.report("sheet", 0.0)?;
+    let (mut sheet, mut report) = timed(&mut timings.delaunay, || {
+        let maximal_distance = options.carve.maximal_distance.unwrap_or_else(|| {
+            let cells: Vec<&CellStats> = input
+                .cells
+                .iter()
+                .filter(|c| c.label != background)
+                .collect();
+            let complex = AdjacencyComplex {
+                labels: cells.iter().map(|c| c.label).collect(),
+                positions: cells.iter().map(|c| c.barycenter).collect(),
+                tetrahedra: Vec::new(),
+            };
+            super::carve::corner_pair_distance_percentile(&complex, input.corners, background)
+        });
+        grow_sheet(
+            input.cells,
+            input.walls,
+            input.corners,
+            input.volume,
+            growth,
+            &options.layers,
+            maximal_distance,
+        )
+    })?;
+    let optimize_report = if options.method == Method::Draco {
+        progress.report("optimize", 0.0)?;
+        let optimize = OptimizeOptions {
+            seed: options.seed,
+            ..options.optimize.clone()
+        };
+        Some(timed(&mut timings.optimize, || {
+            optimize_sheet(
+                &mut sheet,
+                input.walls,
+                input.corners,
+                background,
+                &optimize,
+            )
+        }))
+    } else {
+        None
+    };
+    timed(&mut timings.delaunay, || {
+        attach_cells(
+            &mut sheet,
+            input.walls,
+            input.corners,
+            background,
+            &mut report,
+        )
+    });
+    Ok((sheet, report, optimize_report))
+}
+
+/// Dualizes the sheet complex `sheet` against `input` ([`dualize_sheet`]) and triangulates
+/// its interfaces; the mesh is checked against `mesh::invariants` before it is returned.
+pub fn sheet_mesh(
+    sheet: &SheetComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(DualComplex, TissueMesh)> {
+    let mut timings = StepTimings::default();
+    sheet_mesh_timed(sheet, input, options, &Progress::none(), &mut timings)
+}
+
+fn sheet_mesh_timed(
+    sheet: &SheetComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<(DualComplex, TissueMesh)> {
+    progress.report("dualize", 0.0)?;
+    let dual = timed(&mut timings.dual, || {
+        dualize_sheet(sheet, input.cells, input.walls, input.volume, &options.dual)
+    })?;
+    progress.report("triangulate", 0.0)?;
+    let mesh = timed(&mut timings.triangulate, || {
+        let mesh = triangulate(&dual, options.triangulation)?;
+        crate::mesh::invariants::check(&mesh)?;
+        Ok::<_, Error>(mesh)
+    })?;
+    Ok((dual, mesh))
+}
+
+/// The image cells (with at least one wall to another label) missing from `mesh`, each
+/// with the reason (`why` for cells of the reconstruction's complex, a generic reason
+/// otherwise).
+pub fn unmeshed_cells(
+    input: DracoInput,
+    mesh: &TissueMesh,
+    complex: &AdjacencyComplex,
+) -> Vec<UnmeshedCell> {
+    let background = input.volume.background();
+    let meshed = mesh.topology().cell_labels;
+    let mut in_complex: Vec<u32> = complex.labels.clone();
+    in_complex.sort_unstable();
+    let mut walled: Vec<u32> = input
+        .walls
+        .iter()
+        .filter(|w| w.labels[0] != w.labels[1])
+        .flat_map(|w| w.labels)
+        .filter(|&l| l != background)
+        .collect();
+    walled.sort_unstable();
+    walled.dedup();
+    walled
+        .into_iter()
+        .filter(|l| meshed.binary_search(l).is_err())
+        .map(|label| UnmeshedCell {
+            label,
+            reason: if in_complex.binary_search(&label).is_ok() {
+                "in the adjacency complex but not in its dual".to_string()
+            } else {
+                "left out of the adjacency complex (carving or cleaning)".to_string()
+            },
+        })
+        .collect()
+}
+
 /// Runs the pipeline: Delaunay → carve → (DRACO: optimize, clean) → dualize → triangulate,
-/// or for [`Method::Layers`] layer aggregation → dualize → triangulate. The mesh is checked
-/// against `mesh::invariants` before it is returned.
+/// or for [`Method::Layers`] layer aggregation → dualize → triangulate; or, for a sheet
+/// ([`reconstruction_for`]; also when the volume reconstruction is left with no
+/// tetrahedron), the sheet complex → dualize → triangulate. The mesh is checked against
+/// `mesh::invariants` before it is returned.
 pub fn reconstruct(
     input: DracoInput,
     options: &DracoOptions,
     progress: &Progress,
 ) -> Result<DracoOutput> {
     let mut timings = StepTimings::default();
-    let (complex, carve_report, optimize_report, clean_report) =
-        complex_steps(input, options, progress, &mut timings)?;
-    let (dual, mesh) = dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
+    if reconstruction_for(input, options.method) == Reconstruction::Volume {
+        match complex_steps(input, options, progress, &mut timings) {
+            Ok((complex, carve_report, optimize_report, clean_report)) => {
+                let (dual, mesh) =
+                    dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
+                progress.report("done", 1.0)?;
+                let unmeshed = unmeshed_cells(input, &mesh, &complex);
+                return Ok(DracoOutput {
+                    complex,
+                    dual,
+                    mesh,
+                    carve_report,
+                    optimize_report,
+                    clean_report,
+                    timings,
+                    reconstruction: Reconstruction::Volume,
+                    sheet: None,
+                    sheet_report: None,
+                    sheet_optimize_report: None,
+                    unmeshed,
+                });
+            }
+            Err(e) if e.kind == ErrorKind::NoCells && options.method != Method::Layers => {
+                timings = StepTimings::default();
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let (sheet, sheet_report, sheet_optimize_report) =
+        sheet_step_timed(input, options, progress, &mut timings)?;
+    let (dual, mesh) = sheet_mesh_timed(&sheet, input, options, progress, &mut timings)?;
     progress.report("done", 1.0)?;
+    let complex = AdjacencyComplex {
+        labels: sheet.labels.clone(),
+        positions: sheet.positions.clone(),
+        tetrahedra: Vec::new(),
+    };
+    let unmeshed = unmeshed_cells(input, &mesh, &complex);
     Ok(DracoOutput {
         complex,
         dual,
         mesh,
-        carve_report,
-        optimize_report,
-        clean_report,
+        carve_report: CarveReport::default(),
+        optimize_report: None,
+        clean_report: None,
         timings,
+        reconstruction: Reconstruction::Sheet,
+        sheet: Some(sheet),
+        sheet_report: Some(sheet_report),
+        sheet_optimize_report,
+        unmeshed,
     })
 }
 

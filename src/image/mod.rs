@@ -11,6 +11,7 @@ use rayon::prelude::*;
 
 use crate::{Error, ErrorKind, Result};
 
+pub mod derive;
 pub mod file;
 pub mod inr;
 pub mod power_grid;

@@ -189,3 +189,25 @@ pub fn delaunay_hardness(tissue: &Tissue) -> f64 {
     let inter = edges.intersection(&image).count();
     inter as f64 / (edges.len() + image.len() - inter) as f64
 }
+
+/// The walls of `mesh` as label pairs ([`dracostem::mesh::topology::wall_key`] form:
+/// `[cell, exterior]` or `[a, b]` with a < b), sorted.
+pub fn mesh_walls(mesh: &TissueMesh) -> Vec<[u32; 2]> {
+    let mut walls = mesh.topology().walls;
+    walls.sort_unstable();
+    walls
+}
+
+/// The walls of the image (6-adjacent label pairs, background included) in the same form
+/// as [`mesh_walls`], sorted.
+pub fn image_walls(tissue: &Tissue) -> Vec<[u32; 2]> {
+    let background = tissue.volume.background();
+    let mut walls: Vec<[u32; 2]> = tissue
+        .adjacency
+        .walls
+        .iter()
+        .map(|w| dracostem::mesh::topology::wall_key(w.labels, background))
+        .collect();
+    walls.sort_unstable();
+    walls
+}

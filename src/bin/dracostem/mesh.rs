@@ -187,6 +187,7 @@ pub fn run(raw: &[String]) -> CliResult {
                 "star"
             },
         )
+        .with("reconstruction", output_mesh.reconstruction.name())
         .with("image_cells", adjacency.cells.len())
         .with("cells", topo.cell_labels.len())
         .with("vertices", mesh.vertices.len())
@@ -196,6 +197,18 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("corners", topo.corners().len())
         .with("tetrahedra", output_mesh.complex.tetrahedra.len())
         .with("crossing_triangle_pairs", crossings.len())
+        .with(
+            "unmeshed_cells",
+            output_mesh
+                .unmeshed
+                .iter()
+                .map(|u| {
+                    Json::object()
+                        .with("label", u.label)
+                        .with("reason", u.reason.as_str())
+                })
+                .collect::<Vec<Json>>(),
+        )
         .with("seconds", seconds);
     if args.flag("json") {
         println!("{}", summary.to_text());
@@ -210,6 +223,9 @@ pub fn run(raw: &[String]) -> CliResult {
             topo.cell_labels.len(),
             adjacency.cells.len()
         );
+        for u in &output_mesh.unmeshed {
+            eprintln!("note: cell {} not meshed: {}", u.label, u.reason);
+        }
         if !crossings.is_empty() {
             eprintln!(
                 "note: {} pairs of triangles cross each other (cells interpenetrate slightly \
