@@ -265,6 +265,7 @@ pub fn dualize(
         constrained: options.cell_corner_constraint,
         safe: safe_positions(&closed, &complex.positions),
         apexes: wall_apexes(&closed, &complex.positions, &mask, options),
+        edge_centres: Vec::new(),
     };
     dualize_closed(&closed, &complex.labels, exterior_label, placement, options)
 }
@@ -310,6 +311,10 @@ pub(crate) struct DualPlacement {
     pub safe: Vec<Vec3>,
     /// Apex of the outer wall of each cell (see the module comment), `None` for none.
     pub apexes: Vec<Option<Vec3>>,
+    /// Star centres proposed for the interfaces of some complex edges (sorted vertex
+    /// pairs): kept when they lie on the outer side of their polygon (a bulging wall) and
+    /// keep the star non-degenerate, else the vertex mean is used.
+    pub edge_centres: Vec<([u32; 2], Vec3)>,
 }
 
 /// Dualizes the closed complex `closed` over the cells `labels` (the exterior vertices as
@@ -330,6 +335,7 @@ pub(crate) fn dualize_closed(
         constrained,
         safe,
         apexes,
+        edge_centres,
     } = placement;
     let rings = edge_rings(closed)?;
     let label = |v: u32| {
@@ -348,6 +354,7 @@ pub(crate) fn dualize_closed(
         exterior: closed.exterior,
         apex: vec![None; faces.len()],
     };
+    shape.set_bulging_centres(&positions, &edge_centres);
     shape.centre_bent_walls(&free, &apexes);
     let mut released_corners = 0;
     if constrained {
@@ -487,6 +494,45 @@ impl DualShape<'_> {
     /// Whether the star triangulation of interface `f` has a (nearly) zero-area triangle.
     fn is_degenerate(&self, positions: &[Vec3], f: usize) -> bool {
         star_is_degenerate(positions, &self.faces[f], self.centre(positions, f))
+    }
+
+    /// Sets the star centre of the interface of each edge of `centres` to its proposed
+    /// point when that point lies on the outer side of the polygon (the side its normal,
+    /// out of the edge's first vertex, points to) and the star about it is not degenerate.
+    fn set_bulging_centres(&mut self, positions: &[Vec3], centres: &[([u32; 2], Vec3)]) {
+        if centres.is_empty() {
+            return;
+        }
+        let proposed: HashMap<[u32; 2], Vec3> = centres.iter().copied().collect();
+        let mut taken: std::collections::HashSet<[u64; 3]> =
+            positions.iter().map(|p| p.map(f64::to_bits)).collect();
+        for f in 0..self.faces.len() {
+            let Some(&apex) = proposed.get(&self.face_edges[f]) else {
+                continue;
+            };
+            let cycle = &self.faces[f];
+            let points: Vec<Vec3> = cycle.iter().map(|&v| positions[v as usize]).collect();
+            let mean = centroid(points.iter().copied());
+            let mut normal = [0.0; 3];
+            for k in 0..points.len() {
+                normal = add(
+                    normal,
+                    triangle_cross(mean, points[k], points[(k + 1) % points.len()]),
+                );
+            }
+            let size = points
+                .iter()
+                .map(|&p| distance(p, mean))
+                .fold(0.0, f64::max);
+            let apart = points.iter().all(|&p| distance(p, apex) > 1e-3 * size);
+            if apart
+                && dot(sub(apex, mean), normal) >= 0.0
+                && !star_is_degenerate(positions, cycle, apex)
+                && taken.insert(apex.map(f64::to_bits))
+            {
+                self.apex[f] = Some(apex);
+            }
+        }
     }
 
     /// Centres the outer walls of the inverted cells on their apex (`apexes[c]` for cell c,

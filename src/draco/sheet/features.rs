@@ -64,39 +64,62 @@ fn scan<T: Copy + Into<u32> + Sync>(
             data[(i + nx * (j + ny * k)) as usize].into()
         }
     };
+    let (sx, sy) = (nx as usize, (nx * ny) as usize);
     (-1..nz)
         .into_par_iter()
         .map(|k| {
             let mut found = Vec::new();
             let mut labels = [0u32; 8];
+            let examine = |i: i64, j: i64, labels: &mut [u32; 8], found: &mut Vec<_>| {
+                let distinct = sorted_distinct(labels);
+                if !distinct
+                    .iter()
+                    .any(|l| interesting.binary_search(l).is_ok())
+                {
+                    return;
+                }
+                for_each_subset(distinct, |set| {
+                    if let Some(&s) = index.get(&set) {
+                        found.push((s, [i as i32, j as i32, k as i32]));
+                    }
+                });
+            };
+            let inner_k = k >= 0 && k + 1 < nz;
             for j in -1..ny {
+                let inner = inner_k && j >= 0 && j + 1 < ny;
                 for i in -1..nx {
-                    let first = at(i, j, k);
-                    let mut mixed = false;
-                    for (c, slot) in labels.iter_mut().enumerate() {
-                        let l = at(
-                            i + (c & 1) as i64,
-                            j + ((c >> 1) & 1) as i64,
-                            k + ((c >> 2) & 1) as i64,
-                        );
-                        *slot = l;
-                        mixed |= l != first;
-                    }
-                    if !mixed {
-                        continue;
-                    }
-                    let distinct = sorted_distinct(&mut labels);
-                    if !distinct
-                        .iter()
-                        .any(|l| interesting.binary_search(l).is_ok())
-                    {
-                        continue;
-                    }
-                    for_each_subset(distinct, |set| {
-                        if let Some(&s) = index.get(&set) {
-                            found.push((s, [i as i32, j as i32, k as i32]));
+                    if inner && i >= 0 && i + 1 < nx {
+                        // Inside the image: direct reads, uniform cubes skipped first.
+                        let base = (i + nx * (j + ny * k)) as usize;
+                        let first = data[base];
+                        let offsets = [1, sx, sx + 1, sy, sy + 1, sy + sx, sy + sx + 1];
+                        if offsets
+                            .iter()
+                            .all(|&o| data[base + o].into() == first.into())
+                        {
+                            continue;
                         }
-                    });
+                        labels[0] = first.into();
+                        for (slot, &o) in labels[1..].iter_mut().zip(&offsets) {
+                            *slot = data[base + o].into();
+                        }
+                    } else {
+                        let first = at(i, j, k);
+                        let mut mixed = false;
+                        for (c, slot) in labels.iter_mut().enumerate() {
+                            let l = at(
+                                i + (c & 1) as i64,
+                                j + ((c >> 1) & 1) as i64,
+                                k + ((c >> 2) & 1) as i64,
+                            );
+                            *slot = l;
+                            mixed |= l != first;
+                        }
+                        if !mixed {
+                            continue;
+                        }
+                    }
+                    examine(i, j, &mut labels, &mut found);
                 }
             }
             found

@@ -754,11 +754,16 @@ fn placement(
     }
     let mut positions = free.clone();
     let mut moved = vec![false; free.len()];
+    let mut edge_centres = Vec::new();
     if options.cell_corner_constraint {
+        let (wall_edges, wall_queries) = wall_centre_queries(closure, sheet, background);
         let mut all: Vec<FeatureQuery> = queries.iter().map(|q| q.1).collect();
         all.extend(queries.iter().filter_map(|q| q.2));
+        let junctions = all.len() - queries.len();
+        all.extend(&wall_queries);
         let answers = extreme_features(volume, &all);
-        let (primary, fallback) = answers.split_at(queries.len());
+        let (primary, rest) = answers.split_at(queries.len());
+        let (fallback, wall_answers) = rest.split_at(junctions);
         let mut fallback = fallback.iter();
         let mask = TissueMask::new(volume, 0.0);
         let step = 2.0 * mask.min_voxel_size();
@@ -795,6 +800,17 @@ fn placement(
                 };
             }
         }
+        edge_centres = wall_edges
+            .iter()
+            .zip(wall_queries.iter().zip(wall_answers))
+            .filter_map(|(&edge, (q, x))| {
+                let x = (*x)?;
+                let a = edge[0] as usize;
+                let faces = !mask.is_tissue(add(x, scale(q.direction, step)));
+                (faces && distance(x, sheet.positions[a]) <= 2.0 * lengths[a].0)
+                    .then_some((edge, x))
+            })
+            .collect();
     }
     DualPlacement {
         positions,
@@ -803,7 +819,33 @@ fn placement(
         moved,
         constrained: options.cell_corner_constraint,
         apexes: vec![None; sheet.labels.len()],
+        edge_centres,
     }
+}
+
+/// The queries of the proposed star centres of the outer and inner walls of every cell:
+/// its extreme surface point (labels: the cell and the background) along the sheet normal
+/// for the outer wall and against it for the inner wall, so that a bulging epidermis wall
+/// keeps its bulge (points further than 2 cell radii from the barycenter or not facing
+/// their direction are left out by the caller). Returns the complex edges (cell, E_out or
+/// E_in) with their queries.
+fn wall_centre_queries(
+    closure: &SheetClosure,
+    sheet: &SheetComplex,
+    background: u32,
+) -> (Vec<[u32; 2]>, Vec<FeatureQuery>) {
+    let mut edges = Vec::new();
+    let mut queries = Vec::new();
+    for a in 0..closure.cells {
+        for (side, x) in [(1.0, closure.outside()), (-1.0, closure.outside() + 1)] {
+            edges.push([a, x]);
+            queries.push(FeatureQuery {
+                labels: label_set(&[sheet.labels[a as usize], background]),
+                direction: scale(closure.normals[a as usize], side),
+            });
+        }
+    }
+    (edges, queries)
 }
 
 /// Dualizes `sheet` (cleaned, every cell attached or lone) against the image: closure by
