@@ -1,7 +1,11 @@
 //! Voronoi-Star and DRACO-Star on real meristem segmentations of `$DRACOSTEM_DATA` (default
 //! `../shared/data`; fails when missing): the plain Delaunay of the barycenters recovers the
 //! stated share of the image adjacencies (p194-t2 ≈ 0.68, seg_2_ok ≈ 0.74), both meshes pass
-//! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90.
+//! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90. Every
+//! cell with an image corner is meshed (p194-t2, seg_2_ok, the PlantSeg ovule crop, the
+//! 3D U-Net patch, the MARS-ALT outer-layers image); the cells without one are listed with
+//! the reason. The epidermis-only derivative of p194-t2 is reconstructed as a sheet with
+//! all its 286 cells.
 
 mod data_common;
 
@@ -10,14 +14,15 @@ use data_common::data_dir;
 mod draco_common;
 
 use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardness};
-use dracostem::draco::pipeline::{DracoOptions, Method, reconstruct};
+use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, Reconstruction, reconstruct};
+use dracostem::image::derive::epidermis_only;
 use dracostem::progress::Progress;
 
 fn tissue(relative: &str) -> Tissue {
     Tissue::load(&data_dir().join(relative))
 }
 
-fn check(relative: &str, stated_hardness: f64) {
+fn check(relative: &str, stated_hardness: f64, meshed_cells: usize) {
     let tissue = tissue(relative);
     let hardness = delaunay_hardness(&tissue);
     assert!(
@@ -32,12 +37,8 @@ fn check(relative: &str, stated_hardness: f64) {
         };
         let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
         assert_mesh_valid(&out.mesh);
-        let meshed = out.mesh.topology().cell_labels.len();
-        assert!(
-            meshed as f64 >= 0.98 * tissue.adjacency.cells.len() as f64,
-            "{relative} {method:?}: {meshed} of {} cells meshed",
-            tissue.adjacency.cells.len()
-        );
+        let meshed = assert_every_anchored_cell_meshed(relative, &tissue, &out);
+        assert_eq!(meshed, meshed_cells, "{relative} {method:?}");
         jaccard.push(cell_2_adjacency(&out.mesh, &tissue.adjacency.corners));
     }
     let (v, d) = (jaccard[0], jaccard[1]);
@@ -51,7 +52,8 @@ fn check(relative: &str, stated_hardness: f64) {
 
 #[test]
 fn seg_2_ok_draco_beats_voronoi() {
-    check("vplants/mars_alt_test/seg_2_ok.inr.gz", 0.74);
+    // Every cell meshed (before the attachment of left-out cells: 580 of 581).
+    check("vplants/mars_alt_test/seg_2_ok.inr.gz", 0.74, 581);
 }
 
 #[test]
@@ -59,7 +61,39 @@ fn p194_t2_draco_beats_voronoi() {
     check(
         "vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz",
         0.68,
+        // Before the attachment of left-out cells: 965; cell 311 has no corner.
+        973,
     );
+}
+
+/// Every image cell with an image corner is in the mesh; the others are listed in
+/// `unmeshed` with the reason; returns the number meshed.
+fn assert_every_anchored_cell_meshed(relative: &str, tissue: &Tissue, out: &DracoOutput) -> usize {
+    let meshed = out.mesh.topology().cell_labels;
+    let anchored = |l: u32| {
+        tissue
+            .adjacency
+            .corners
+            .iter()
+            .any(|c| c.labels.contains(&l))
+    };
+    for cell in &tissue.adjacency.cells {
+        let l = cell.label;
+        if meshed.binary_search(&l).is_ok() {
+            continue;
+        }
+        let listed = out.unmeshed.iter().find(|u| u.label == l);
+        assert!(listed.is_some(), "{relative}: cell {l} dropped silently");
+        assert!(
+            !anchored(l),
+            "{relative}: cell {l} has a corner but is not meshed: {listed:?}"
+        );
+    }
+    assert_eq!(
+        meshed.len() + out.unmeshed.len(),
+        tissue.adjacency.cells.len()
+    );
+    meshed.len()
 }
 
 /// Meshes `relative` with `method`: the mesh passes the invariants; returns the cells meshed.
@@ -72,7 +106,49 @@ fn meshed_cells(relative: &str, method: Method) -> usize {
     let out = reconstruct(tissue.input(), &options, &Progress::none())
         .unwrap_or_else(|e| panic!("{relative} {method:?}: {e}"));
     assert_mesh_valid(&out.mesh);
-    out.mesh.topology().cell_labels.len()
+    assert_every_anchored_cell_meshed(relative, &tissue, &out)
+}
+
+#[test]
+fn every_cell_of_the_crops_and_the_outer_layers_image_is_meshed() {
+    for (relative, cells) in [
+        ("derived/sample_ovule_label.inr.gz", 50),
+        ("derived/sample_patch_label.inr.gz", 103),
+        ("vplants/tissueshape_test/segmentation.inr.gz", 356),
+    ] {
+        let meshed = meshed_cells(relative, Method::Draco);
+        assert_eq!(meshed, cells, "{relative}");
+    }
+}
+
+#[test]
+fn p194_t2_epidermis_only_is_a_sheet_with_every_cell() {
+    let full = dracostem::image::load(
+        data_dir().join("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz"),
+        &dracostem::image::LoadOptions::default(),
+    )
+    .unwrap();
+    let tissue = Tissue::analysed(epidermis_only(&full));
+    assert_eq!(tissue.adjacency.cells.len(), 286);
+    let mut adjacency = Vec::new();
+    for method in [Method::Voronoi, Method::Draco, Method::Layers] {
+        let options = DracoOptions {
+            method,
+            ..DracoOptions::default()
+        };
+        let out = reconstruct(tissue.input(), &options, &Progress::none())
+            .unwrap_or_else(|e| panic!("{method:?}: {e}"));
+        assert_eq!(out.reconstruction, Reconstruction::Sheet, "{method:?}");
+        assert_mesh_valid(&out.mesh);
+        assert_eq!(out.mesh.topology().cell_labels.len(), 286, "{method:?}");
+        assert!(out.unmeshed.is_empty());
+        adjacency.push(cell_2_adjacency(&out.mesh, &tissue.adjacency.corners));
+    }
+    eprintln!(
+        "p194-t2 epidermis: cell 2-adjacency Voronoi {:.4}, DRACO {:.4}, layers {:.4}",
+        adjacency[0], adjacency[1], adjacency[2]
+    );
+    assert!(adjacency[1] > adjacency[0] + 0.05, "{adjacency:?}");
 }
 
 #[test]

@@ -154,6 +154,9 @@ pub struct CarveReport {
     pub cleaned_tetrahedra: usize,
     /// Cells dropped because they are in no tetrahedron any more.
     pub dropped_cells: usize,
+    /// Cells left out (dropped here or before) and attached back onto the boundary by
+    /// the pipeline step (`draco::attach`).
+    pub attached_cells: usize,
 }
 
 /// The carving state: the complex of the input tetrahedra and which are still present.
@@ -252,6 +255,7 @@ pub fn clean_boundary(complex: &AdjacencyComplex) -> Result<(AdjacencyComplex, C
             carved_tetrahedra: 0,
             cleaned_tetrahedra,
             dropped_cells,
+            attached_cells: 0,
         },
     ))
 }

@@ -1,6 +1,7 @@
 //! DRACO: carving of the Delaunay complex, adjacency-complex optimization (energy and
 //! simulated annealing), layer aggregation, dualization and interface triangulation.
 
+pub mod attach;
 pub mod carve;
 pub mod closed;
 pub mod dual;

@@ -21,6 +21,7 @@
 use std::time::{Duration, Instant};
 
 use super::AdjacencyComplex;
+use super::attach::{attach_missing_cells, unattached_reason};
 use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahedra_error};
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
@@ -147,6 +148,16 @@ pub struct DracoInput<'a> {
     pub walls: &'a [Wall],
 }
 
+impl DracoInput<'_> {
+    /// The layer of cell `label` (`None` when it is not a cell).
+    pub fn cell_layer(&self, label: u32) -> Option<u8> {
+        self.cells
+            .binary_search_by_key(&label, |c| c.label)
+            .ok()
+            .map(|i| self.cells[i].layer)
+    }
+}
+
 impl<'a> DracoInput<'a> {
     /// The input from a label volume and its analysis.
     pub fn new(volume: &'a LabelVolume, adjacency: &'a ImageAdjacency) -> Self {
@@ -188,6 +199,10 @@ pub struct DracoOutput {
     /// The image cells with at least one wall that are not in the mesh, with the reason
     /// (sorted by label).
     pub unmeshed: Vec<UnmeshedCell>,
+    /// Cells the volume complex could not reach (a lobe of cells joined to the rest by
+    /// too few corners), meshed apart by the sheet reconstruction; their walls with the
+    /// other cells face the exterior (sorted).
+    pub separate_cells: Vec<u32>,
 }
 
 /// The Delaunay adjacency complex of the cell barycenters (background skipped), with z
@@ -254,17 +269,40 @@ pub fn spans_3d(points: &[Vec3]) -> bool {
 }
 
 /// Carving of the Delaunay complex `delaunay` against the tissue and corners of `input`
-/// (fails with `NoCells` when no tetrahedron is left).
+/// (fails with `NoCells` when no tetrahedron is left), then the cells left out attached
+/// back onto its boundary ([`attach_cells_of`]).
 pub fn carve_step(
     delaunay: &AdjacencyComplex,
     input: DracoInput,
     options: &DracoOptions,
 ) -> Result<(AdjacencyComplex, CarveReport)> {
-    let (carved, report) = carve(delaunay, input.volume, input.corners, &options.carve)?;
+    let (carved, mut report) = carve(delaunay, input.volume, input.corners, &options.carve)?;
     if carved.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("carving removed every tetrahedron"));
     }
-    Ok((carved, report))
+    let (attached, count) = attach_cells_of(&carved, input, input.cells, &|_, _| true)?;
+    report.attached_cells = count;
+    Ok((attached, report))
+}
+
+/// Attaches the cells of `cells` with a wall that are missing from `complex` onto its
+/// boundary (`draco::attach`) with the tetrahedra `accept` allows; returns the complex and
+/// the number attached.
+pub fn attach_cells_of(
+    complex: &AdjacencyComplex,
+    input: DracoInput,
+    cells: &[CellStats],
+    accept: &dyn Fn(u32, [u32; 3]) -> bool,
+) -> Result<(AdjacencyComplex, usize)> {
+    let (attached, report) = attach_missing_cells(
+        complex,
+        cells,
+        input.walls,
+        input.corners,
+        input.volume.background(),
+        accept,
+    )?;
+    Ok((attached, report.attached))
 }
 
 /// The carved Delaunay complex of the cell barycenters (the Voronoi-Star complex and the
@@ -299,11 +337,13 @@ pub fn optimize_step(
     let background = input.volume.background();
     let (optimized, report) =
         optimize_with_corners(complex, &corners, background, &optimize_options, progress)?;
-    let (cleaned, clean) = clean_boundary(&optimized)?;
+    let (cleaned, mut clean) = clean_boundary(&optimized)?;
     if cleaned.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
     }
-    Ok((cleaned, report, clean))
+    let (attached, count) = attach_cells_of(&cleaned, input, input.cells, &|_, _| true)?;
+    clean.attached_cells = count;
+    Ok((attached, report, clean))
 }
 
 /// The L1–L2 tetrahedra complex of the layer reconstruction
@@ -321,13 +361,23 @@ pub fn layered_complex(
             "the layer aggregation grew no tetrahedron",
         ));
     }
-    let (cleaned, report) = clean_boundary(&grown)?;
+    let (cleaned, mut report) = clean_boundary(&grown)?;
     if cleaned.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error(
             "cleaning the layer complex left no tetrahedron",
         ));
     }
-    Ok((cleaned, report))
+    let layered: Vec<CellStats> = input
+        .cells
+        .iter()
+        .filter(|c| c.layer == 1 || c.layer == 2)
+        .cloned()
+        .collect();
+    let layer = |l: u32| input.cell_layer(l).unwrap_or(0);
+    let spans_both = |c: u32, t: [u32; 3]| t.iter().any(|&x| layer(x) != layer(c));
+    let (attached, count) = attach_cells_of(&cleaned, input, &layered, &spans_both)?;
+    report.attached_cells = count;
+    Ok((attached, report))
 }
 
 /// Dualizes `complex` (against the tissue and corners of `input`) and triangulates its
@@ -544,12 +594,13 @@ fn sheet_mesh_timed(
 }
 
 /// The image cells (with at least one wall to another label) missing from `mesh`, each
-/// with the reason (`why` for cells of the reconstruction's complex, a generic reason
-/// otherwise).
+/// with the reason: outside L1 and L2 for the layer reconstruction (`layers_only`), else
+/// why `draco::attach` could not attach it to `complex`.
 pub fn unmeshed_cells(
     input: DracoInput,
     mesh: &TissueMesh,
     complex: &AdjacencyComplex,
+    layers_only: bool,
 ) -> Vec<UnmeshedCell> {
     let background = input.volume.background();
     let meshed = mesh.topology().cell_labels;
@@ -571,8 +622,11 @@ pub fn unmeshed_cells(
             label,
             reason: if in_complex.binary_search(&label).is_ok() {
                 "in the adjacency complex but not in its dual".to_string()
+            } else if layers_only && input.cell_layer(label).is_none_or(|l| l == 0) {
+                "not in L1 or L2 (the layer reconstruction meshes the two outer layers)".to_string()
             } else {
-                "left out of the adjacency complex (carving or cleaning)".to_string()
+                unattached_reason(label, complex, input.walls, input.corners, background)
+                    .to_string()
             },
         })
         .collect()
@@ -594,8 +648,22 @@ pub fn reconstruct(
             Ok((complex, carve_report, optimize_report, clean_report)) => {
                 let (dual, mesh) =
                     dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
+                let mut mesh = mesh;
+                let mut unmeshed =
+                    unmeshed_cells(input, &mesh, &complex, options.method == Method::Layers);
+                let separate_cells = if options.method == Method::Layers {
+                    Vec::new()
+                } else {
+                    mesh_apart(
+                        input,
+                        options,
+                        progress,
+                        &mut timings,
+                        &mut mesh,
+                        &mut unmeshed,
+                    )?
+                };
                 progress.report("done", 1.0)?;
-                let unmeshed = unmeshed_cells(input, &mesh, &complex);
                 return Ok(DracoOutput {
                     complex,
                     dual,
@@ -609,6 +677,7 @@ pub fn reconstruct(
                     sheet_report: None,
                     sheet_optimize_report: None,
                     unmeshed,
+                    separate_cells,
                 });
             }
             Err(e) if e.kind == ErrorKind::NoCells && options.method != Method::Layers => {
@@ -626,7 +695,7 @@ pub fn reconstruct(
         positions: sheet.positions.clone(),
         tetrahedra: Vec::new(),
     };
-    let unmeshed = unmeshed_cells(input, &mesh, &complex);
+    let unmeshed = unmeshed_cells(input, &mesh, &complex, false);
     Ok(DracoOutput {
         complex,
         dual,
@@ -640,7 +709,99 @@ pub fn reconstruct(
         sheet_report: Some(sheet_report),
         sheet_optimize_report,
         unmeshed,
+        separate_cells: Vec::new(),
     })
+}
+
+/// Meshes apart, with the sheet reconstruction, the clusters of `unmeshed` cells
+/// (connected by walls) that have at least one image corner: a lobe of cells the volume
+/// complex could not reach. Their meshes are added to `mesh` (their walls with the rest
+/// of the tissue face the exterior) when the union passes the mesh invariants, and they
+/// leave `unmeshed`. Returns their labels.
+fn mesh_apart(
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+    mesh: &mut TissueMesh,
+    unmeshed: &mut Vec<UnmeshedCell>,
+) -> Result<Vec<u32>> {
+    let background = input.volume.background();
+    let left: Vec<u32> = unmeshed.iter().map(|u| u.label).collect();
+    if left.is_empty() {
+        return Ok(Vec::new());
+    }
+    let index = |l: u32| left.binary_search(&l).ok();
+    let mut parent: Vec<usize> = (0..left.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for w in input.walls {
+        if let (Some(a), Some(b)) = (index(w.labels[0]), index(w.labels[1])) {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    let mut anchored = vec![false; left.len()];
+    for c in input.corners {
+        for &l in &c.labels {
+            if let Some(i) = index(l) {
+                let r = root(&mut parent, i);
+                anchored[r] = true;
+            }
+        }
+    }
+    let chosen: Vec<u32> = (0..left.len())
+        .filter(|&i| anchored[root(&mut parent, i)])
+        .map(|i| left[i])
+        .collect();
+    if chosen.is_empty() {
+        return Ok(Vec::new());
+    }
+    let keep = |l: u32| l == background || chosen.binary_search(&l).is_ok();
+    let cells: Vec<CellStats> = input
+        .cells
+        .iter()
+        .filter(|c| chosen.binary_search(&c.label).is_ok())
+        .cloned()
+        .collect();
+    let walls: Vec<Wall> = input
+        .walls
+        .iter()
+        .filter(|w| w.labels.iter().all(|&l| keep(l)))
+        .cloned()
+        .collect();
+    let corners: Vec<Corner> = input
+        .corners
+        .iter()
+        .filter(|c| c.labels.iter().all(|&l| keep(l)))
+        .cloned()
+        .collect();
+    let part = DracoInput {
+        volume: input.volume,
+        cells: &cells,
+        corners: &corners,
+        walls: &walls,
+    };
+    let (sheet, _, _) = sheet_step_timed(part, options, progress, timings)?;
+    let (_, apart) = sheet_mesh_timed(&sheet, part, options, progress, timings)?;
+    let mut union = mesh.clone();
+    let offset = union.vertices.len() as u32;
+    union.vertices.extend(&apart.vertices);
+    union
+        .triangles
+        .extend(apart.triangles.iter().map(|t| t.map(|v| v + offset)));
+    union.triangle_cells.extend(&apart.triangle_cells);
+    if crate::mesh::invariants::check(&union).is_err() {
+        return Ok(Vec::new());
+    }
+    *mesh = union;
+    unmeshed.retain(|u| chosen.binary_search(&u.label).is_err());
+    Ok(chosen)
 }
 
 #[cfg(test)]

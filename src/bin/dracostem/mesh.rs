@@ -209,6 +209,7 @@ pub fn run(raw: &[String]) -> CliResult {
                 })
                 .collect::<Vec<Json>>(),
         )
+        .with("separate_cells", output_mesh.separate_cells.clone())
         .with("seconds", seconds);
     if args.flag("json") {
         println!("{}", summary.to_text());
