@@ -55,6 +55,7 @@ pub struct Corner {
     pub cubes: u32,
 }
 
+mod box_corners;
 mod components;
 mod hash;
 mod layers;
@@ -63,6 +64,8 @@ mod scan;
 
 #[cfg(test)]
 mod tests;
+
+pub use box_corners::box_corners;
 
 use crate::image::{LabelData, LabelVolume};
 use crate::progress::Progress;

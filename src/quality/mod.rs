@@ -13,6 +13,7 @@ pub mod report;
 mod shape;
 mod topology;
 pub mod voxelize;
+pub mod walls;
 
 pub mod blocks;
 #[cfg(test)]
