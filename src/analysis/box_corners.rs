@@ -62,8 +62,8 @@ pub fn box_corners(volume: &LabelVolume, corners: &[Corner]) -> Vec<Corner> {
                                 let mut t = [bg, others[i], others[j], others[k]];
                                 t.sort_unstable();
                                 let e = sums.entry(t).or_insert(([0.0; 3], 0));
-                                for d in 0..3 {
-                                    e.0[d] += centre[d];
+                                for (sum, c) in e.0.iter_mut().zip(centre) {
+                                    *sum += c;
                                 }
                                 e.1 += 1;
                             }
@@ -97,7 +97,10 @@ mod tests {
             LabelVolume::new([2, 2, 1], [1.0; 3], 1, LabelData::U16(vec![2, 3, 4, 5])).unwrap();
         let corners = box_corners(&volume, &[]);
         let labels: Vec<[u32; 4]> = corners.iter().map(|c| c.labels).collect();
-        assert_eq!(labels, vec![[1, 2, 3, 4], [1, 2, 3, 5], [1, 2, 4, 5], [1, 3, 4, 5]]);
+        assert_eq!(
+            labels,
+            vec![[1, 2, 3, 4], [1, 2, 3, 5], [1, 2, 4, 5], [1, 3, 4, 5]]
+        );
         // Two cubes (z = −1 and z = 0 bases) hold all four cells: the mean is at z = 0.
         let c = &corners[0];
         assert_eq!(c.position, [0.5, 0.5, 0.0]);

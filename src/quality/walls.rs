@@ -23,7 +23,12 @@ pub struct WallRecall {
 
 /// The wall recall of `mesh` against the image `walls` (areas in µm²) whose area is at
 /// least `min_area`; `background` is the image's background label (the mesh exterior).
-pub fn wall_recall(mesh: &TissueMesh, walls: &[Wall], background: u32, min_area: f64) -> WallRecall {
+pub fn wall_recall(
+    mesh: &TissueMesh,
+    walls: &[Wall],
+    background: u32,
+    min_area: f64,
+) -> WallRecall {
     let mut meshed = mesh.topology().walls;
     for w in &mut meshed {
         if w[1] == mesh.exterior {
@@ -70,7 +75,12 @@ mod tests {
             face_counts: [0; 3],
             area,
         };
-        let walls = vec![wall(1, 2, 20.0), wall(1, 3, 20.0), wall(2, 3, 4.0), wall(2, 4, 0.5)];
+        let walls = vec![
+            wall(1, 2, 20.0),
+            wall(1, 3, 20.0),
+            wall(2, 3, 4.0),
+            wall(2, 4, 0.5),
+        ];
         let r = wall_recall(&mesh, &walls, 1, 1.0);
         assert_eq!((r.image_walls, r.found), (3, 3));
         assert_eq!(r.recall, 1.0);
