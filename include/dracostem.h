@@ -191,6 +191,37 @@ typedef uint32_t dracostem_mesh_format;
 #endif // __cplusplus
 
 /**
+ * How a mesh was reconstructed, in `dracostem_reconstruction_summary::reconstruction`.
+ */
+enum dracostem_reconstruction
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  /**
+   * Not built by the pipeline (`dracostem_mesh_from_arrays`).
+   */
+  DRACOSTEM_RECONSTRUCTION_NONE = 0,
+  /**
+   * A tetrahedral adjacency complex of the cells (the tissue has an inside).
+   */
+  DRACOSTEM_RECONSTRUCTION_VOLUME = 1,
+  /**
+   * A triangle complex over a one-cell-thick layer of cells closed by the exterior on
+   * both sides: epidermis-only images, flat sheets, 1 to 3 cells, and the layer method
+   * on an image without L2.
+   */
+  DRACOSTEM_RECONSTRUCTION_SHEET = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum dracostem_reconstruction dracostem_reconstruction;
+#else
+typedef uint32_t dracostem_reconstruction;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/**
  * How a complex was built, in `dracostem_complex_summary::kind`.
  */
 enum dracostem_complex_kind
@@ -477,6 +508,38 @@ typedef struct dracostem_mesh_summary {
    */
   uint64_t corner_count;
 } dracostem_mesh_summary;
+
+/**
+ * What the pipeline reported about a mesh, filled by `dracostem_mesh_report`.
+ */
+typedef struct dracostem_reconstruction_summary {
+  /**
+   * A `dracostem_reconstruction` value.
+   */
+  uint32_t reconstruction;
+  /**
+   * Padding, always 0.
+   */
+  uint32_t reserved;
+  /**
+   * Number of cells of the image (background excluded; 0 for caller arrays).
+   */
+  uint64_t image_cell_count;
+  /**
+   * Number of cells in the mesh.
+   */
+  uint64_t cell_count;
+  /**
+   * Number of image cells with a wall that are not in the mesh (see
+   * `dracostem_mesh_unmeshed_cells`).
+   */
+  uint64_t unmeshed_cell_count;
+  /**
+   * Number of cells the volume complex could not reach, meshed apart by the sheet
+   * reconstruction (their walls with the other cells face the exterior).
+   */
+  uint64_t separate_cell_count;
+} dracostem_reconstruction_summary;
 
 /**
  * Overall figures of a quality computation, filled by `dracostem_quality_info`.
@@ -1133,6 +1196,40 @@ dracostem_status dracostem_mesh_write(const struct dracostem_mesh *mesh,
                                       uint32_t format);
 
 /**
+ * Fills `*report` with what the pipeline reported about the mesh: the reconstruction it
+ * used (volume or sheet), the image cells, the cells meshed, the image cells it could not
+ * mesh and the cells it meshed apart. A mesh from caller arrays reports
+ * `DRACOSTEM_RECONSTRUCTION_NONE` and no image cell.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `report` writable.
+ */
+dracostem_status dracostem_mesh_report(const struct dracostem_mesh *mesh,
+                                       struct dracostem_reconstruction_summary *report);
+
+/**
+ * Borrowed view of the labels (ascending) of the image cells with a wall that the
+ * pipeline could not mesh; `dracostem_mesh_unmeshed_reason` gives why. Empty for a mesh
+ * from caller arrays. Valid until the mesh is freed.
+ *
+ * # Safety
+ * `mesh` must be a live mesh handle; `labels` and `count` writable.
+ */
+dracostem_status dracostem_mesh_unmeshed_cells(const struct dracostem_mesh *mesh,
+                                               const uint32_t **labels,
+                                               size_t *count);
+
+/**
+ * Why the `index`-th cell of `dracostem_mesh_unmeshed_cells` is not in the mesh (e.g. "no
+ * image corner (4 labels meeting) anchors it"), owned by the mesh and valid until it is
+ * freed; NULL when `mesh` is not a live mesh or `index` is out of range.
+ *
+ * # Safety
+ * `mesh` may be anything; only live handles are dereferenced.
+ */
+const char *dracostem_mesh_unmeshed_reason(const struct dracostem_mesh *mesh, size_t index);
+
+/**
  * Frees a mesh. NULL is a no-op; a freed or foreign pointer gives
  * `DRACOSTEM_STATUS_INVALID_HANDLE`.
  *
@@ -1417,7 +1514,12 @@ dracostem_status dracostem_tissue_wall_area(const struct dracostem_tissue *tissu
  * Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
  * optimization against the image adjacencies,) dualization and interface triangulation,
  * then checks every mesh invariant; with method `layers`, the L1–L2 tetrahedra complex
- * (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
+ * (see `dracostem_tissue_layer_complex`) is dualized instead. A one-cell-thick tissue
+ * (an epidermis-only image, a flat sheet, 1 to 3 cells; for `layers`, an image without
+ * L2) is reconstructed as a sheet: a triangle complex over the cells closed by the
+ * exterior on both sides. `dracostem_mesh_report` says which reconstruction was used and
+ * `dracostem_mesh_unmeshed_cells` lists the image cells that could not be meshed, with
+ * the reasons. The same steps are
  * available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
  * and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
  * voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and

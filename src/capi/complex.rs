@@ -7,7 +7,7 @@
 //! tissue again and refuse any other one.
 
 use super::ffi::{self, CallResult, Failure, HandleType};
-use super::mesh::{dracostem_mesh, mesh_handle};
+use super::mesh::{PipelineReport, dracostem_mesh, pipeline_mesh_handle};
 use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
@@ -16,7 +16,9 @@ use crate::draco::AdjacencyComplex;
 use crate::draco::carve::CarveReport;
 use crate::draco::layers::layer_triangle_complex_from;
 use crate::draco::optimize::OptimizeReport;
-use crate::draco::pipeline::{carved_delaunay, dual_mesh, layered_complex, optimize_step};
+use crate::draco::pipeline::{
+    Reconstruction, carved_delaunay, dual_mesh, layered_complex, optimize_step, unmeshed_cells,
+};
 use crate::progress::Progress;
 use std::ffi::{c_char, c_void};
 
@@ -426,7 +428,19 @@ pub unsafe extern "C" fn dracostem_complex_dualize(
         let out = ffi::Out::new(out, "out")?;
         value.check_tissue(t)?;
         let (_, mesh) = dual_mesh(&value.complex, t.input(), &values.draco_options())?;
-        out.write(mesh_handle(mesh));
+        let unmeshed = unmeshed_cells(
+            t.input(),
+            &mesh,
+            &value.complex,
+            value.kind == dracostem_complex_kind::Layers,
+        );
+        let report = PipelineReport::new(
+            Reconstruction::Volume,
+            t.adjacency.cells.len(),
+            &unmeshed,
+            0,
+        );
+        out.write(pipeline_mesh_handle(mesh, report));
         Ok(())
     })
 }

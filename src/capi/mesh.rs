@@ -7,12 +7,13 @@ use super::ffi::{self, CallResult, Failure, HandleType};
 use super::measures::MeasureCache;
 use super::options::dracostem_options;
 use super::status::dracostem_status;
+use crate::draco::pipeline::{Reconstruction, UnmeshedCell};
 use crate::io::{self, Format, WriteOptions};
 use crate::mesh::curvature::outer_surface_curvature;
 use crate::mesh::intersections::crossing_triangle_pairs;
 use crate::mesh::properties::{cell_geometry, wall_geometry};
 use crate::mesh::{CellProperties, TissueMesh, Topology, invariants};
-use std::ffi::c_char;
+use std::ffi::{CString, c_char};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -42,6 +43,41 @@ pub(crate) struct MeshValue {
     pub(crate) measures: MeasureCache,
     /// User per-cell values written with the mesh.
     pub properties: CellProperties,
+    /// What the pipeline reported (meshes from `dracostem_tissue_mesh` and
+    /// `dracostem_complex_dualize`; `None` for caller arrays).
+    report: Option<PipelineReport>,
+}
+
+/// What the pipeline said about a mesh it built: the reconstruction used and the image
+/// cells it could not mesh, with the reasons.
+pub(crate) struct PipelineReport {
+    reconstruction: Reconstruction,
+    image_cells: usize,
+    unmeshed_labels: Vec<u32>,
+    unmeshed_reasons: Vec<CString>,
+    separate_cells: usize,
+}
+
+impl PipelineReport {
+    /// The report of a mesh of a tissue of `image_cells` cells built by `reconstruction`,
+    /// with `unmeshed` cells left out and `separate_cells` meshed apart.
+    pub fn new(
+        reconstruction: Reconstruction,
+        image_cells: usize,
+        unmeshed: &[UnmeshedCell],
+        separate_cells: usize,
+    ) -> Self {
+        PipelineReport {
+            reconstruction,
+            image_cells,
+            unmeshed_labels: unmeshed.iter().map(|u| u.label).collect(),
+            unmeshed_reasons: unmeshed
+                .iter()
+                .map(|u| CString::new(u.reason.replace('\0', " ")).unwrap_or_default())
+                .collect(),
+            separate_cells,
+        }
+    }
 }
 
 impl MeshValue {
@@ -56,6 +92,7 @@ impl MeshValue {
             crossings: OnceLock::new(),
             measures: MeasureCache::default(),
             properties: CellProperties::new(),
+            report: None,
         }
     }
 
@@ -247,6 +284,50 @@ fn summary(value: &MeshValue) -> dracostem_mesh_summary {
 /// Wraps a finished mesh into a new handle.
 pub(crate) fn mesh_handle(mesh: TissueMesh) -> *mut dracostem_mesh {
     ffi::new_handle::<dracostem_mesh>(MeshValue::new(mesh))
+}
+
+/// Wraps a mesh built by the pipeline, with its report, into a new handle.
+pub(crate) fn pipeline_mesh_handle(
+    mesh: TissueMesh,
+    report: PipelineReport,
+) -> *mut dracostem_mesh {
+    let mut value = MeshValue::new(mesh);
+    value.report = Some(report);
+    ffi::new_handle::<dracostem_mesh>(value)
+}
+
+/// How a mesh was reconstructed, in `dracostem_reconstruction_summary::reconstruction`.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum dracostem_reconstruction {
+    /// Not built by the pipeline (`dracostem_mesh_from_arrays`).
+    None = 0,
+    /// A tetrahedral adjacency complex of the cells (the tissue has an inside).
+    Volume = 1,
+    /// A triangle complex over a one-cell-thick layer of cells closed by the exterior on
+    /// both sides: epidermis-only images, flat sheets, 1 to 3 cells, and the layer method
+    /// on an image without L2.
+    Sheet = 2,
+}
+
+/// What the pipeline reported about a mesh, filled by `dracostem_mesh_report`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct dracostem_reconstruction_summary {
+    /// A `dracostem_reconstruction` value.
+    pub reconstruction: u32,
+    /// Padding, always 0.
+    pub reserved: u32,
+    /// Number of cells of the image (background excluded; 0 for caller arrays).
+    pub image_cell_count: u64,
+    /// Number of cells in the mesh.
+    pub cell_count: u64,
+    /// Number of image cells with a wall that are not in the mesh (see
+    /// `dracostem_mesh_unmeshed_cells`).
+    pub unmeshed_cell_count: u64,
+    /// Number of cells the volume complex could not reach, meshed apart by the sheet
+    /// reconstruction (their walls with the other cells face the exterior).
+    pub separate_cell_count: u64,
 }
 
 fn checked_len(count: usize, per_item: usize, what: &str) -> CallResult<usize> {
@@ -669,6 +750,89 @@ pub unsafe extern "C" fn dracostem_mesh_write(
             ascii,
         };
         Ok(io::write_with(&value.mesh, path, format, &options)?)
+    })
+}
+
+/// Fills `*report` with what the pipeline reported about the mesh: the reconstruction it
+/// used (volume or sheet), the image cells, the cells meshed, the image cells it could not
+/// mesh and the cells it meshed apart. A mesh from caller arrays reports
+/// `DRACOSTEM_RECONSTRUCTION_NONE` and no image cell.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `report` writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_report(
+    mesh: *const dracostem_mesh,
+    report: *mut dracostem_reconstruction_summary,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_report", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let out = ffi::Out::new(report, "report")?;
+        let cells = value.topology().cell_labels.len() as u64;
+        out.write(match &value.report {
+            None => dracostem_reconstruction_summary {
+                cell_count: cells,
+                ..dracostem_reconstruction_summary::default()
+            },
+            Some(r) => dracostem_reconstruction_summary {
+                reconstruction: match r.reconstruction {
+                    Reconstruction::Volume => dracostem_reconstruction::Volume,
+                    Reconstruction::Sheet => dracostem_reconstruction::Sheet,
+                } as u32,
+                reserved: 0,
+                image_cell_count: r.image_cells as u64,
+                cell_count: cells,
+                unmeshed_cell_count: r.unmeshed_labels.len() as u64,
+                separate_cell_count: r.separate_cells as u64,
+            },
+        });
+        Ok(())
+    })
+}
+
+/// Borrowed view of the labels (ascending) of the image cells with a wall that the
+/// pipeline could not mesh; `dracostem_mesh_unmeshed_reason` gives why. Empty for a mesh
+/// from caller arrays. Valid until the mesh is freed.
+///
+/// # Safety
+/// `mesh` must be a live mesh handle; `labels` and `count` writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_unmeshed_cells(
+    mesh: *const dracostem_mesh,
+    labels: *mut *const u32,
+    count: *mut usize,
+) -> dracostem_status {
+    ffi::call("dracostem_mesh_unmeshed_cells", |sinks| {
+        let value = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
+        let unmeshed: &[u32] = value
+            .report
+            .as_ref()
+            .map_or(&[], |r| r.unmeshed_labels.as_slice());
+        ffi::view(unmeshed, unmeshed.len(), labels, count)
+    })
+}
+
+/// Why the `index`-th cell of `dracostem_mesh_unmeshed_cells` is not in the mesh (e.g. "no
+/// image corner (4 labels meeting) anchors it"), owned by the mesh and valid until it is
+/// freed; NULL when `mesh` is not a live mesh or `index` is out of range.
+///
+/// # Safety
+/// `mesh` may be anything; only live handles are dereferenced.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn dracostem_mesh_unmeshed_reason(
+    mesh: *const dracostem_mesh,
+    index: usize,
+) -> *const c_char {
+    ffi::call_or(std::ptr::null(), || {
+        let Ok(handle) = ffi::handle_ref(mesh, "mesh") else {
+            return std::ptr::null();
+        };
+        handle
+            .value
+            .report
+            .as_ref()
+            .and_then(|r| r.unmeshed_reasons.get(index))
+            .map_or(std::ptr::null(), |reason| reason.as_ptr())
     })
 }
 

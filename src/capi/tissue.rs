@@ -3,7 +3,7 @@
 
 use super::ffi::{self, Failure, HandleType};
 use super::image::dracostem_image;
-use super::mesh::{dracostem_mesh, mesh_handle};
+use super::mesh::{PipelineReport, dracostem_mesh, pipeline_mesh_handle};
 use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
@@ -321,7 +321,12 @@ pub unsafe extern "C" fn dracostem_tissue_wall_area(
 /// Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
 /// optimization against the image adjacencies,) dualization and interface triangulation,
 /// then checks every mesh invariant; with method `layers`, the L1–L2 tetrahedra complex
-/// (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
+/// (see `dracostem_tissue_layer_complex`) is dualized instead. A one-cell-thick tissue
+/// (an epidermis-only image, a flat sheet, 1 to 3 cells; for `layers`, an image without
+/// L2) is reconstructed as a sheet: a triangle complex over the cells closed by the
+/// exterior on both sides. `dracostem_mesh_report` says which reconstruction was used and
+/// `dracostem_mesh_unmeshed_cells` lists the image cells that could not be meshed, with
+/// the reasons. The same steps are
 /// available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
 /// and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
 /// voronoi, draco or layers), the seed, `optimize_cycles` and `triangulation`, and
@@ -349,7 +354,13 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
         let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
         let progress = Progress::new(&callback);
         let output = reconstruct(t.input(), &values.draco_options(), &progress)?;
-        out.write(mesh_handle(output.mesh));
+        let report = PipelineReport::new(
+            output.reconstruction,
+            t.adjacency.cells.len(),
+            &output.unmeshed,
+            output.separate_cells.len(),
+        );
+        out.write(pipeline_mesh_handle(output.mesh, report));
         Ok(())
     })
 }
