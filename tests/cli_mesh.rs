@@ -129,3 +129,64 @@ fn mesh_layers_meshes_only_the_outer_layers() {
     let mesh = dracostem::io::ply::read_ply(&ply).unwrap();
     dracostem::mesh::invariants::check(&mesh).unwrap();
 }
+
+/// The string (panics otherwise).
+fn text(json: &cli_common::Json) -> &str {
+    match json {
+        cli_common::Json::Str(s) => s,
+        other => panic!("not a string: {other:?}"),
+    }
+}
+
+#[test]
+fn mesh_json_says_an_epidermis_only_image_is_a_sheet_with_every_cell() {
+    use dracostem::image::derive::epidermis_only;
+    use dracostem::image::synth::{SynthParams, dome_tissue};
+    let dir = temp_dir("mesh-epidermis");
+    let params = SynthParams {
+        l1_thickness: 0.6 * SynthParams::default().cell_size,
+        base_z: 0.0,
+        ..SynthParams::default()
+    };
+    let image = dir.join("epidermis.inr");
+    let volume = epidermis_only(&dome_tissue(&params).unwrap().volume);
+    dracostem::image::inr::write_inr(&volume, &image).unwrap();
+    for method in ["draco", "layers"] {
+        let ply = dir.join(format!("{method}.ply"));
+        let json = parse(&run_ok(&[
+            "mesh",
+            image.to_str().unwrap(),
+            "-o",
+            ply.to_str().unwrap(),
+            "--method",
+            method,
+            "--json",
+        ]));
+        assert_eq!(text(json.get("reconstruction")), "sheet", "{method}");
+        assert_eq!(json.get("cells").num(), json.get("image_cells").num());
+        assert!(json.get("image_cells").num() >= 30.0);
+        assert!(json.get("unmeshed_cells").arr().is_empty());
+    }
+}
+
+#[test]
+fn mesh_json_lists_the_cells_it_could_not_mesh_with_the_reason() {
+    let dir = temp_dir("mesh-patch");
+    let image = cli_common::data_dir().join("derived/sample_patch_label.inr.gz");
+    let json = parse(&run_ok(&[
+        "mesh",
+        image.to_str().unwrap(),
+        "-o",
+        dir.join("patch.ply").to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(text(json.get("reconstruction")), "volume");
+    let unmeshed = json.get("unmeshed_cells").arr();
+    assert_eq!(json.get("image_cells").num() as usize, 105);
+    assert_eq!(json.get("cells").num() as usize, 103);
+    assert_eq!(unmeshed.len(), 2);
+    for cell in unmeshed {
+        assert!(cell.get("label").num() > 0.0);
+        assert!(text(cell.get("reason")).contains("corner"), "{cell:?}");
+    }
+}
