@@ -3,7 +3,7 @@
 
 use super::ffi::{self, Failure, HandleType};
 use super::image::dracostem_image;
-use super::mesh::{MeshValue, dracostem_mesh, mesh_handle};
+use super::mesh::{MeshValue, PipelineReport, dracostem_mesh, pipeline_value_handle};
 use super::options::{self, dracostem_options};
 use super::progress::{CProgress, dracostem_progress_fn};
 use super::status::dracostem_status;
@@ -322,7 +322,12 @@ pub unsafe extern "C" fn dracostem_tissue_wall_area(
 /// Meshes the tissue's cell walls: Delaunay of the cell barycenters, carving, (DRACO:
 /// optimization against the image adjacencies,) dualization and interface triangulation,
 /// then checks every mesh invariant; with method `layers`, the L1–L2 tetrahedra complex
-/// (see `dracostem_tissue_layer_complex`) is dualized instead. The same steps are
+/// (see `dracostem_tissue_layer_complex`) is dualized instead. A one-cell-thick tissue
+/// (an epidermis-only image, a flat sheet, 1 to 3 cells; for `layers`, an image without
+/// L2) is reconstructed as a sheet: a triangle complex over the cells closed by the
+/// exterior on both sides. `dracostem_mesh_report` says which reconstruction was used and
+/// `dracostem_mesh_unmeshed_cells` lists the image cells that could not be meshed, with
+/// the reasons. The same steps are
 /// available one by one through `dracostem_tissue_delaunay`, `dracostem_complex_optimize`
 /// and `dracostem_complex_dualize`. `options` (may be NULL) gives the method (`method`:
 /// voronoi, draco or layers; with the suffix `-stem`, e.g. `draco-stem`, the mesh is then
@@ -352,19 +357,24 @@ pub unsafe extern "C" fn dracostem_tissue_mesh(
         let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
         let progress = Progress::new(&callback);
         let output = reconstruct(t.input(), &values.draco_options(), &progress)?;
-        if values.stem_after {
+        let report = PipelineReport::new(
+            output.reconstruction,
+            t.adjacency.cells.len(),
+            &output.unmeshed,
+            output.separate_cells.len(),
+        );
+        let value = if values.stem_after {
             let input = t.input();
             let image = StemImage {
                 volume: input.volume,
                 corners: input.corners,
             };
-            let (mesh, report) = enhance(&output.mesh, Some(image), &values.stem, &progress)?;
-            out.write(ffi::new_handle::<dracostem_mesh>(MeshValue::enhanced(
-                mesh, report,
-            )));
+            let (mesh, stem_report) = enhance(&output.mesh, Some(image), &values.stem, &progress)?;
+            MeshValue::enhanced(mesh, stem_report)
         } else {
-            out.write(mesh_handle(output.mesh));
-        }
+            MeshValue::new(output.mesh)
+        };
+        out.write(pipeline_value_handle(value, report));
         Ok(())
     })
 }

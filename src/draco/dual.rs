@@ -243,25 +243,109 @@ pub fn dualize(
     }
     let exterior_label = volume.background();
     let closed = close_with_exterior(complex)?;
-    let rings = edge_rings(&closed)?;
     let mask = TissueMask::new(volume, 0.0);
-    let mut positions = dual_positions(&closed, &complex.positions, &mask, options);
-    let label = |v: u32| {
-        if v == closed.exterior {
-            exterior_label
-        } else {
-            complex.labels[v as usize]
-        }
+    let free = dual_positions(&closed, &complex.positions, &mask, options);
+    let vertex_cells = vertex_labels(&closed, &complex.labels, exterior_label);
+    let (positions, moved) = if options.cell_corner_constraint {
+        let mut positions = free.clone();
+        let moved = apply_corner_constraint(
+            &mut positions,
+            &vertex_cells,
+            corners,
+            options.boundary_shrink,
+        );
+        (positions, moved)
+    } else {
+        (free.clone(), vec![false; free.len()])
     };
-    let vertex_cells: Vec<[u32; 4]> = closed
+    let placement = DualPlacement {
+        positions,
+        free,
+        moved,
+        constrained: options.cell_corner_constraint,
+        safe: safe_positions(&closed, &complex.positions),
+        apexes: wall_apexes(&closed, &complex.positions, &mask, options),
+        edge_centres: Vec::new(),
+    };
+    dualize_closed(&closed, &complex.labels, exterior_label, placement, options)
+}
+
+/// The sorted labels of the 4 vertices of every tetrahedron of `closed` (the exterior
+/// vertices as `exterior_label`).
+pub(crate) fn vertex_labels(
+    closed: &ClosedComplex,
+    labels: &[u32],
+    exterior_label: u32,
+) -> Vec<[u32; 4]> {
+    closed
         .tetrahedra
         .iter()
         .map(|t| {
-            let mut l = t.map(label);
+            let mut l = t.map(|v| {
+                if closed.is_exterior(v) {
+                    exterior_label
+                } else {
+                    labels[v as usize]
+                }
+            });
             l.sort_unstable();
             l
         })
-        .collect();
+        .collect()
+}
+
+/// Where the dual vertices of a closed complex go: one entry per tetrahedron.
+#[derive(Debug, Clone)]
+pub(crate) struct DualPlacement {
+    /// Positions with the image constraints applied (µm).
+    pub positions: Vec<Vec3>,
+    /// Positions before the constraints: where a constrained vertex goes back when its
+    /// constraint flattens an interface or turns a cell inside out.
+    pub free: Vec<Vec3>,
+    /// Which vertices the constraints moved.
+    pub moved: Vec<bool>,
+    /// Whether constraints were applied (then the constrained vertices that flatten an
+    /// interface or invert a cell are released).
+    pub constrained: bool,
+    /// Fallback positions of the repairs and of the untangling.
+    pub safe: Vec<Vec3>,
+    /// Apex of the outer wall of each cell (see the module comment), `None` for none.
+    pub apexes: Vec<Option<Vec3>>,
+    /// Star centres proposed for the interfaces of some complex edges (sorted vertex
+    /// pairs): kept when they lie on the outer side of their polygon (a bulging wall) and
+    /// keep the star non-degenerate, else the vertex mean is used.
+    pub edge_centres: Vec<([u32; 2], Vec3)>,
+}
+
+/// Dualizes the closed complex `closed` over the cells `labels` (the exterior vertices as
+/// `exterior_label`) with its dual vertices at `placement`: releases the constraints that
+/// flatten interfaces or invert cells, repairs inverted cells, untangles crossing walls
+/// (`options.untangle`) and builds the cell complex.
+pub(crate) fn dualize_closed(
+    closed: &ClosedComplex,
+    labels: &[u32],
+    exterior_label: u32,
+    placement: DualPlacement,
+    options: &DualOptions,
+) -> Result<DualComplex> {
+    let DualPlacement {
+        mut positions,
+        free,
+        moved,
+        constrained,
+        safe,
+        apexes,
+        edge_centres,
+    } = placement;
+    let rings = edge_rings(closed)?;
+    let label = |v: u32| {
+        if closed.is_exterior(v) {
+            exterior_label
+        } else {
+            labels[v as usize]
+        }
+    };
+    let vertex_cells = vertex_labels(closed, labels, exterior_label);
     let faces: Vec<Vec<u32>> = rings.iter().map(|r| r.tetrahedra.clone()).collect();
     let face_edges: Vec<[u32; 2]> = rings.iter().map(|r| r.edge).collect();
     let mut shape = DualShape {
@@ -270,36 +354,28 @@ pub fn dualize(
         exterior: closed.exterior,
         apex: vec![None; faces.len()],
     };
-    let apexes = wall_apexes(&closed, &complex.positions, &mask, options);
-    shape.centre_bent_walls(&positions, &apexes);
+    shape.set_bulging_centres(&positions, &edge_centres);
+    shape.centre_bent_walls(&free, &apexes);
     let mut released_corners = 0;
-    if options.cell_corner_constraint {
-        let free = positions.clone();
-        let moved = apply_corner_constraint(
-            &mut positions,
-            &vertex_cells,
-            corners,
-            options.boundary_shrink,
-        );
+    if constrained {
         released_corners = release_degenerate_corners(&mut positions, &free, &moved, &shape);
         shape.centre_bent_walls(&positions, &apexes);
     }
-    let safe = safe_positions(&closed, &complex.positions);
     let mut repaired_vertices = repair_inverted_cells(&mut positions, &safe, &shape);
     if options.untangle {
         repaired_vertices += untangle(&mut positions, &safe, &mut shape, &apexes);
         repaired_vertices += repair_inverted_cells(&mut positions, &safe, &shape);
     }
     let face_cells: Vec<[u32; 2]> = rings.iter().map(|r| r.edge.map(label)).collect();
-    let cell_count = complex.positions.len() + 1;
+    let cell_count = labels.len() + 1;
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); cell_count];
     for (f, r) in rings.iter().enumerate() {
         for v in r.edge {
-            cells[v as usize].push(f as u32);
+            cells[(v as usize).min(labels.len())].push(f as u32);
         }
     }
     let mut cell_complex = cell_complex(positions.len(), &faces, &cells)?;
-    let mut ids = complex.labels.clone();
+    let mut ids = labels.to_vec();
     ids.push(exterior_label);
     cell_complex.set_ids(3, ids)?;
     check_distinct_positions(&positions)?;
@@ -409,7 +485,7 @@ impl DualShape<'_> {
     /// Indices of the interfaces that bound an inner cell of non-positive volume.
     fn faces_of_inverted_cells(&self, positions: &[Vec3]) -> Vec<usize> {
         let volumes = self.cell_volumes(positions);
-        let inverted = |c: u32| c != self.exterior && volumes[c as usize] <= 0.0;
+        let inverted = |c: u32| c < self.exterior && volumes[c as usize] <= 0.0;
         (0..self.faces.len())
             .filter(|&f| self.face_edges[f].iter().any(|&c| inverted(c)))
             .collect()
@@ -420,13 +496,52 @@ impl DualShape<'_> {
         star_is_degenerate(positions, &self.faces[f], self.centre(positions, f))
     }
 
+    /// Sets the star centre of the interface of each edge of `centres` to its proposed
+    /// point when that point lies on the outer side of the polygon (the side its normal,
+    /// out of the edge's first vertex, points to) and the star about it is not degenerate.
+    fn set_bulging_centres(&mut self, positions: &[Vec3], centres: &[([u32; 2], Vec3)]) {
+        if centres.is_empty() {
+            return;
+        }
+        let proposed: HashMap<[u32; 2], Vec3> = centres.iter().copied().collect();
+        let mut taken: std::collections::HashSet<[u64; 3]> =
+            positions.iter().map(|p| p.map(f64::to_bits)).collect();
+        for f in 0..self.faces.len() {
+            let Some(&apex) = proposed.get(&self.face_edges[f]) else {
+                continue;
+            };
+            let cycle = &self.faces[f];
+            let points: Vec<Vec3> = cycle.iter().map(|&v| positions[v as usize]).collect();
+            let mean = centroid(points.iter().copied());
+            let mut normal = [0.0; 3];
+            for k in 0..points.len() {
+                normal = add(
+                    normal,
+                    triangle_cross(mean, points[k], points[(k + 1) % points.len()]),
+                );
+            }
+            let size = points
+                .iter()
+                .map(|&p| distance(p, mean))
+                .fold(0.0, f64::max);
+            let apart = points.iter().all(|&p| distance(p, apex) > 1e-3 * size);
+            if apart
+                && dot(sub(apex, mean), normal) >= 0.0
+                && !star_is_degenerate(positions, cycle, apex)
+                && taken.insert(apex.map(f64::to_bits))
+            {
+                self.apex[f] = Some(apex);
+            }
+        }
+    }
+
     /// Centres the outer walls of the inverted cells on their apex (`apexes[c]` for cell c,
     /// see the module comment); returns how many walls changed.
     fn centre_bent_walls(&mut self, positions: &[Vec3], apexes: &[Option<Vec3>]) -> usize {
         let mut changed = 0;
         for f in self.faces_of_inverted_cells(positions) {
             let [c, e] = self.face_edges[f];
-            if e != self.exterior || self.apex[f].is_some() {
+            if e < self.exterior || self.apex[f].is_some() {
                 continue;
             }
             if let Some(apex) = apexes[c as usize] {

@@ -1,11 +1,13 @@
 //! DRACO: carving of the Delaunay complex, adjacency-complex optimization (energy and
 //! simulated annealing), layer aggregation, dualization and interface triangulation.
 
+pub mod attach;
 pub mod carve;
 pub mod closed;
 pub mod dual;
 pub mod mask;
 pub mod pipeline;
+pub mod sheet;
 pub mod triangulate;
 
 /// Vertex index standing for the exterior (a virtual cell) in adjacency tetrahedra.

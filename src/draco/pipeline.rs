@@ -3,9 +3,16 @@
 //! triangulation, or (layers) the L1–L2 tetrahedra complex grown from the image adjacencies
 //! → dualization → triangulation; with per-step timings and progress reporting.
 //!
+//! Two reconstructions ([`Reconstruction`], chosen by [`reconstruction_for`]): the volume
+//! one above, and the sheet one ([`crate::draco::sheet`]) for one-cell-thick tissues
+//! (epidermis-only images, flat sheets, 1 to 3 cells): a triangle complex over the cells
+//! closed by the exterior on both sides, with the same three methods (Voronoi: geometric
+//! triangles; DRACO: grown from the walls and optimized against the L1 corners; layers:
+//! grown from the walls).
+//!
 //! Each step is a public function ([`carved_delaunay`], [`optimize_step`],
-//! [`layered_complex`], [`dual_mesh`]) so that callers (the C API) can run them one by one;
-//! [`reconstruct`] chains them.
+//! [`layered_complex`], [`dual_mesh`], [`sheet_step`], [`sheet_mesh`]) so that callers (the
+//! C API) can run them one by one; [`reconstruct`] chains them.
 //!
 //! The reference shrinks z by 0.7 before the Delaunay step ("extension"), so its complex is
 //! not Delaunay in µm; here the factor is [`DracoOptions::delaunay_z_scale`], default 1
@@ -14,10 +21,15 @@
 use std::time::{Duration, Instant};
 
 use super::AdjacencyComplex;
+use super::attach::{attach_missing_cells, unattached_reason};
 use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahedra_error};
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
+use super::sheet::{
+    SheetComplex, SheetGrowth, SheetOptimizeReport, SheetReport, attach_cells, dualize_sheet,
+    grow_sheet, is_sheet, optimize_sheet,
+};
 use super::triangulate::{InterfaceTriangulation, triangulate};
 use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall};
 use crate::complex::orient3d;
@@ -40,6 +52,36 @@ pub enum Method {
     /// reconstruction): only L1 and L2 cells are meshed; the walls between L2 and the
     /// inner cells face the exterior label.
     Layers,
+}
+
+/// How the tissue is reconstructed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reconstruction {
+    /// A tetrahedral adjacency complex of the cells (the tissue has an inside).
+    #[default]
+    Volume,
+    /// A triangle complex over a one-cell-thick layer of cells, closed by the exterior on
+    /// both sides (epidermis-only images, sheets, 1 to 3 cells; [`crate::draco::sheet`]).
+    Sheet,
+}
+
+impl Reconstruction {
+    /// The name used in reports: `volume` or `sheet`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reconstruction::Volume => "volume",
+            Reconstruction::Sheet => "sheet",
+        }
+    }
+}
+
+/// A cell of the image that is not in the mesh, with the reason.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnmeshedCell {
+    /// The cell label.
+    pub label: u32,
+    /// Why it could not be meshed.
+    pub reason: String,
 }
 
 /// Every parameter of the pipeline, with the reference defaults.
@@ -106,6 +148,16 @@ pub struct DracoInput<'a> {
     pub walls: &'a [Wall],
 }
 
+impl DracoInput<'_> {
+    /// The layer of cell `label` (`None` when it is not a cell).
+    pub fn cell_layer(&self, label: u32) -> Option<u8> {
+        self.cells
+            .binary_search_by_key(&label, |c| c.label)
+            .ok()
+            .map(|i| self.cells[i].layer)
+    }
+}
+
 impl<'a> DracoInput<'a> {
     /// The input from a label volume and its analysis.
     pub fn new(volume: &'a LabelVolume, adjacency: &'a ImageAdjacency) -> Self {
@@ -135,6 +187,22 @@ pub struct DracoOutput {
     pub clean_report: Option<CarveReport>,
     /// Time per step.
     pub timings: StepTimings,
+    /// The reconstruction used.
+    pub reconstruction: Reconstruction,
+    /// The sheet complex ([`Reconstruction::Sheet`]; `complex` then holds its cells and no
+    /// tetrahedron).
+    pub sheet: Option<SheetComplex>,
+    /// Counts of the sheet complex's construction.
+    pub sheet_report: Option<SheetReport>,
+    /// Figures of the sheet optimization (DRACO on a sheet).
+    pub sheet_optimize_report: Option<SheetOptimizeReport>,
+    /// The image cells with at least one wall that are not in the mesh, with the reason
+    /// (sorted by label).
+    pub unmeshed: Vec<UnmeshedCell>,
+    /// Cells the volume complex could not reach (a lobe of cells joined to the rest by
+    /// too few corners), meshed apart by the sheet reconstruction; their walls with the
+    /// other cells face the exterior (sorted).
+    pub separate_cells: Vec<u32>,
 }
 
 /// The Delaunay adjacency complex of the cell barycenters (background skipped), with z
@@ -186,7 +254,7 @@ pub fn delaunay_complex(
 }
 
 /// Whether the points are not all coplanar (exact test).
-fn spans_3d(points: &[Vec3]) -> bool {
+pub fn spans_3d(points: &[Vec3]) -> bool {
     let a = points[0];
     let Some(&b) = points.iter().find(|&&p| p != a) else {
         return false;
@@ -201,17 +269,40 @@ fn spans_3d(points: &[Vec3]) -> bool {
 }
 
 /// Carving of the Delaunay complex `delaunay` against the tissue and corners of `input`
-/// (fails with `NoCells` when no tetrahedron is left).
+/// (fails with `NoCells` when no tetrahedron is left), then the cells left out attached
+/// back onto its boundary ([`attach_cells_of`]).
 pub fn carve_step(
     delaunay: &AdjacencyComplex,
     input: DracoInput,
     options: &DracoOptions,
 ) -> Result<(AdjacencyComplex, CarveReport)> {
-    let (carved, report) = carve(delaunay, input.volume, input.corners, &options.carve)?;
+    let (carved, mut report) = carve(delaunay, input.volume, input.corners, &options.carve)?;
     if carved.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("carving removed every tetrahedron"));
     }
-    Ok((carved, report))
+    let (attached, count) = attach_cells_of(&carved, input, input.cells, &|_, _| true)?;
+    report.attached_cells = count;
+    Ok((attached, report))
+}
+
+/// Attaches the cells of `cells` with a wall that are missing from `complex` onto its
+/// boundary (`draco::attach`) with the tetrahedra `accept` allows; returns the complex and
+/// the number attached.
+pub fn attach_cells_of(
+    complex: &AdjacencyComplex,
+    input: DracoInput,
+    cells: &[CellStats],
+    accept: &dyn Fn(u32, [u32; 3]) -> bool,
+) -> Result<(AdjacencyComplex, usize)> {
+    let (attached, report) = attach_missing_cells(
+        complex,
+        cells,
+        input.walls,
+        input.corners,
+        input.volume.background(),
+        accept,
+    )?;
+    Ok((attached, report.attached))
 }
 
 /// The carved Delaunay complex of the cell barycenters (the Voronoi-Star complex and the
@@ -246,11 +337,13 @@ pub fn optimize_step(
     let background = input.volume.background();
     let (optimized, report) =
         optimize_with_corners(complex, &corners, background, &optimize_options, progress)?;
-    let (cleaned, clean) = clean_boundary(&optimized)?;
+    let (cleaned, mut clean) = clean_boundary(&optimized)?;
     if cleaned.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
     }
-    Ok((cleaned, report, clean))
+    let (attached, count) = attach_cells_of(&cleaned, input, input.cells, &|_, _| true)?;
+    clean.attached_cells = count;
+    Ok((attached, report, clean))
 }
 
 /// The L1–L2 tetrahedra complex of the layer reconstruction
@@ -268,13 +361,23 @@ pub fn layered_complex(
             "the layer aggregation grew no tetrahedron",
         ));
     }
-    let (cleaned, report) = clean_boundary(&grown)?;
+    let (cleaned, mut report) = clean_boundary(&grown)?;
     if cleaned.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error(
             "cleaning the layer complex left no tetrahedron",
         ));
     }
-    Ok((cleaned, report))
+    let layered: Vec<CellStats> = input
+        .cells
+        .iter()
+        .filter(|c| c.layer == 1 || c.layer == 2)
+        .cloned()
+        .collect();
+    let layer = |l: u32| input.cell_layer(l).unwrap_or(0);
+    let spans_both = |c: u32, t: [u32; 3]| t.iter().any(|&x| layer(x) != layer(c));
+    let (attached, count) = attach_cells_of(&cleaned, input, &layered, &spans_both)?;
+    report.attached_cells = count;
+    Ok((attached, report))
 }
 
 /// Dualizes `complex` (against the tissue and corners of `input`) and triangulates its
@@ -358,28 +461,347 @@ fn complex_steps(
     Ok((complex, carve_report, Some(report), Some(clean)))
 }
 
+/// The reconstruction of the tissue of `input` with `method`: [`Reconstruction::Sheet`]
+/// when [`is_sheet`] says it is one cell thick (or has fewer than 4 cells, or coplanar
+/// barycenters), and for [`Method::Layers`] when the image has L1 cells but no L2;
+/// [`Reconstruction::Volume`] otherwise.
+pub fn reconstruction_for(input: DracoInput, method: Method) -> Reconstruction {
+    let background = input.volume.background();
+    if is_sheet(input.cells, input.walls, input.corners, background) {
+        return Reconstruction::Sheet;
+    }
+    let has = |layer: u8| {
+        input
+            .cells
+            .iter()
+            .any(|c| c.label != background && c.layer == layer)
+    };
+    if method == Method::Layers && has(1) && !has(2) {
+        return Reconstruction::Sheet;
+    }
+    Reconstruction::Volume
+}
+
+/// The sheet complex of the tissue of `input` ([`crate::draco::sheet`]): triangles grown
+/// geometrically (Voronoi) or from the walls (DRACO, layers), for DRACO optimized against
+/// the L1 corners (seed [`DracoOptions::seed`]), then the cells in no triangle attached.
+pub fn sheet_step(
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(SheetComplex, SheetReport, Option<SheetOptimizeReport>)> {
+    let mut timings = StepTimings::default();
+    sheet_step_timed(input, options, &Progress::none(), &mut timings)
+}
+
+/// [`sheet_step`] timed into `timings` (growth and attachment as `delaunay`, the flips as
+/// `optimize`).
+fn sheet_step_timed(
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<(SheetComplex, SheetReport, Option<SheetOptimizeReport>)> {
+    let background = input.volume.background();
+    let growth = if options.method == Method::Voronoi {
+        SheetGrowth::Geometry
+    } else {
+        SheetGrowth::Walls
+    };
+    progress.report("sheet", 0.0)?;
+    let (mut sheet, mut report) = timed(&mut timings.delaunay, || {
+        let maximal_distance = options.carve.maximal_distance.unwrap_or_else(|| {
+            let cells: Vec<&CellStats> = input
+                .cells
+                .iter()
+                .filter(|c| c.label != background)
+                .collect();
+            let complex = AdjacencyComplex {
+                labels: cells.iter().map(|c| c.label).collect(),
+                positions: cells.iter().map(|c| c.barycenter).collect(),
+                tetrahedra: Vec::new(),
+            };
+            super::carve::corner_pair_distance_percentile(&complex, input.corners, background)
+        });
+        grow_sheet(
+            input.cells,
+            input.walls,
+            input.corners,
+            input.volume,
+            growth,
+            &options.layers,
+            maximal_distance,
+        )
+    })?;
+    let optimize_report = if options.method == Method::Draco {
+        progress.report("optimize", 0.0)?;
+        let optimize = OptimizeOptions {
+            seed: options.seed,
+            ..options.optimize.clone()
+        };
+        Some(timed(&mut timings.optimize, || {
+            optimize_sheet(
+                &mut sheet,
+                input.walls,
+                input.corners,
+                background,
+                &optimize,
+            )
+        }))
+    } else {
+        None
+    };
+    timed(&mut timings.delaunay, || {
+        attach_cells(
+            &mut sheet,
+            input.walls,
+            input.corners,
+            background,
+            &mut report,
+        )
+    });
+    Ok((sheet, report, optimize_report))
+}
+
+/// Dualizes the sheet complex `sheet` against `input` ([`dualize_sheet`]) and triangulates
+/// its interfaces; the mesh is checked against `mesh::invariants` before it is returned.
+pub fn sheet_mesh(
+    sheet: &SheetComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+) -> Result<(DualComplex, TissueMesh)> {
+    let mut timings = StepTimings::default();
+    sheet_mesh_timed(sheet, input, options, &Progress::none(), &mut timings)
+}
+
+fn sheet_mesh_timed(
+    sheet: &SheetComplex,
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<(DualComplex, TissueMesh)> {
+    progress.report("dualize", 0.0)?;
+    let dual = timed(&mut timings.dual, || {
+        dualize_sheet(sheet, input.cells, input.walls, input.volume, &options.dual)
+    })?;
+    progress.report("triangulate", 0.0)?;
+    let mesh = timed(&mut timings.triangulate, || {
+        let mesh = triangulate(&dual, options.triangulation)?;
+        crate::mesh::invariants::check(&mesh)?;
+        Ok::<_, Error>(mesh)
+    })?;
+    Ok((dual, mesh))
+}
+
+/// The image cells (with at least one wall to another label) missing from `mesh`, each
+/// with the reason: outside L1 and L2 for the layer reconstruction (`layers_only`), else
+/// why `draco::attach` could not attach it to `complex`.
+pub fn unmeshed_cells(
+    input: DracoInput,
+    mesh: &TissueMesh,
+    complex: &AdjacencyComplex,
+    layers_only: bool,
+) -> Vec<UnmeshedCell> {
+    let background = input.volume.background();
+    let meshed = mesh.topology().cell_labels;
+    let mut in_complex: Vec<u32> = complex.labels.clone();
+    in_complex.sort_unstable();
+    let mut walled: Vec<u32> = input
+        .walls
+        .iter()
+        .filter(|w| w.labels[0] != w.labels[1])
+        .flat_map(|w| w.labels)
+        .filter(|&l| l != background)
+        .collect();
+    walled.sort_unstable();
+    walled.dedup();
+    walled
+        .into_iter()
+        .filter(|l| meshed.binary_search(l).is_err())
+        .map(|label| UnmeshedCell {
+            label,
+            reason: if in_complex.binary_search(&label).is_ok() {
+                "in the adjacency complex but not in its dual".to_string()
+            } else if layers_only && input.cell_layer(label).is_none_or(|l| l == 0) {
+                "not in L1 or L2 (the layer reconstruction meshes the two outer layers)".to_string()
+            } else {
+                unattached_reason(label, complex, input.walls, input.corners, background)
+                    .to_string()
+            },
+        })
+        .collect()
+}
+
 /// Runs the pipeline: Delaunay → carve → (DRACO: optimize, clean) → dualize → triangulate,
-/// or for [`Method::Layers`] layer aggregation → dualize → triangulate. The mesh is checked
-/// against `mesh::invariants` before it is returned.
+/// or for [`Method::Layers`] layer aggregation → dualize → triangulate; or, for a sheet
+/// ([`reconstruction_for`]; also when the volume reconstruction is left with no
+/// tetrahedron), the sheet complex → dualize → triangulate. The mesh is checked against
+/// `mesh::invariants` before it is returned.
 pub fn reconstruct(
     input: DracoInput,
     options: &DracoOptions,
     progress: &Progress,
 ) -> Result<DracoOutput> {
     let mut timings = StepTimings::default();
-    let (complex, carve_report, optimize_report, clean_report) =
-        complex_steps(input, options, progress, &mut timings)?;
-    let (dual, mesh) = dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
+    if reconstruction_for(input, options.method) == Reconstruction::Volume {
+        match complex_steps(input, options, progress, &mut timings) {
+            Ok((complex, carve_report, optimize_report, clean_report)) => {
+                let (dual, mesh) =
+                    dual_mesh_timed(&complex, input, options, progress, &mut timings)?;
+                let mut mesh = mesh;
+                let mut unmeshed =
+                    unmeshed_cells(input, &mesh, &complex, options.method == Method::Layers);
+                let separate_cells = if options.method == Method::Layers {
+                    Vec::new()
+                } else {
+                    mesh_apart(
+                        input,
+                        options,
+                        progress,
+                        &mut timings,
+                        &mut mesh,
+                        &mut unmeshed,
+                    )?
+                };
+                progress.report("done", 1.0)?;
+                return Ok(DracoOutput {
+                    complex,
+                    dual,
+                    mesh,
+                    carve_report,
+                    optimize_report,
+                    clean_report,
+                    timings,
+                    reconstruction: Reconstruction::Volume,
+                    sheet: None,
+                    sheet_report: None,
+                    sheet_optimize_report: None,
+                    unmeshed,
+                    separate_cells,
+                });
+            }
+            Err(e) if e.kind == ErrorKind::NoCells && options.method != Method::Layers => {
+                timings = StepTimings::default();
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let (sheet, sheet_report, sheet_optimize_report) =
+        sheet_step_timed(input, options, progress, &mut timings)?;
+    let (dual, mesh) = sheet_mesh_timed(&sheet, input, options, progress, &mut timings)?;
     progress.report("done", 1.0)?;
+    let complex = AdjacencyComplex {
+        labels: sheet.labels.clone(),
+        positions: sheet.positions.clone(),
+        tetrahedra: Vec::new(),
+    };
+    let unmeshed = unmeshed_cells(input, &mesh, &complex, false);
     Ok(DracoOutput {
         complex,
         dual,
         mesh,
-        carve_report,
-        optimize_report,
-        clean_report,
+        carve_report: CarveReport::default(),
+        optimize_report: None,
+        clean_report: None,
         timings,
+        reconstruction: Reconstruction::Sheet,
+        sheet: Some(sheet),
+        sheet_report: Some(sheet_report),
+        sheet_optimize_report,
+        unmeshed,
+        separate_cells: Vec::new(),
     })
+}
+
+/// Meshes apart, with the sheet reconstruction, the clusters of `unmeshed` cells
+/// (connected by walls) that have at least one image corner: a lobe of cells the volume
+/// complex could not reach. Their meshes are added to `mesh` (their walls with the rest
+/// of the tissue face the exterior) when the union passes the mesh invariants, and they
+/// leave `unmeshed`. Returns their labels.
+fn mesh_apart(
+    input: DracoInput,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+    mesh: &mut TissueMesh,
+    unmeshed: &mut Vec<UnmeshedCell>,
+) -> Result<Vec<u32>> {
+    let background = input.volume.background();
+    let left: Vec<u32> = unmeshed.iter().map(|u| u.label).collect();
+    if left.is_empty() {
+        return Ok(Vec::new());
+    }
+    let index = |l: u32| left.binary_search(&l).ok();
+    let mut parent: Vec<usize> = (0..left.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for w in input.walls {
+        if let (Some(a), Some(b)) = (index(w.labels[0]), index(w.labels[1])) {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    let mut anchored = vec![false; left.len()];
+    for c in input.corners {
+        for &l in &c.labels {
+            if let Some(i) = index(l) {
+                let r = root(&mut parent, i);
+                anchored[r] = true;
+            }
+        }
+    }
+    let chosen: Vec<u32> = (0..left.len())
+        .filter(|&i| anchored[root(&mut parent, i)])
+        .map(|i| left[i])
+        .collect();
+    if chosen.is_empty() {
+        return Ok(Vec::new());
+    }
+    let keep = |l: u32| l == background || chosen.binary_search(&l).is_ok();
+    let cells: Vec<CellStats> = input
+        .cells
+        .iter()
+        .filter(|c| chosen.binary_search(&c.label).is_ok())
+        .cloned()
+        .collect();
+    let walls: Vec<Wall> = input
+        .walls
+        .iter()
+        .filter(|w| w.labels.iter().all(|&l| keep(l)))
+        .cloned()
+        .collect();
+    let corners: Vec<Corner> = input
+        .corners
+        .iter()
+        .filter(|c| c.labels.iter().all(|&l| keep(l)))
+        .cloned()
+        .collect();
+    let part = DracoInput {
+        volume: input.volume,
+        cells: &cells,
+        corners: &corners,
+        walls: &walls,
+    };
+    let (sheet, _, _) = sheet_step_timed(part, options, progress, timings)?;
+    let (_, apart) = sheet_mesh_timed(&sheet, part, options, progress, timings)?;
+    let mut union = mesh.clone();
+    let offset = union.vertices.len() as u32;
+    union.vertices.extend(&apart.vertices);
+    union
+        .triangles
+        .extend(apart.triangles.iter().map(|t| t.map(|v| v + offset)));
+    union.triangle_cells.extend(&apart.triangle_cells);
+    if crate::mesh::invariants::check(&union).is_err() {
+        return Ok(Vec::new());
+    }
+    *mesh = union;
+    unmeshed.retain(|u| chosen.binary_search(&u.label).is_err());
+    Ok(chosen)
 }
 
 #[cfg(test)]

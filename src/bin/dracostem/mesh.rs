@@ -241,6 +241,7 @@ pub fn run(raw: &[String]) -> CliResult {
                 "star"
             },
         )
+        .with("reconstruction", output_mesh.reconstruction.name())
         .with("image_cells", adjacency.cells.len())
         .with("cells", topo.cell_labels.len())
         .with("vertices", mesh.vertices.len())
@@ -253,7 +254,20 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("junction_edges", topo.junction_edges.len())
         .with("corners", topo.corners().len())
         .with("tetrahedra", output_mesh.complex.tetrahedra.len())
-        .with("crossing_triangle_pairs", crossings.len());
+        .with("crossing_triangle_pairs", crossings.len())
+        .with(
+            "unmeshed_cells",
+            output_mesh
+                .unmeshed
+                .iter()
+                .map(|u| {
+                    Json::object()
+                        .with("label", u.label)
+                        .with("reason", u.reason.as_str())
+                })
+                .collect::<Vec<Json>>(),
+        )
+        .with("separate_cells", output_mesh.separate_cells.clone());
     if let Some((_, report)) = &stem {
         summary.push("stem", report_json(report));
     }
@@ -271,6 +285,9 @@ pub fn run(raw: &[String]) -> CliResult {
             topo.cell_labels.len(),
             adjacency.cells.len()
         );
+        for u in &output_mesh.unmeshed {
+            eprintln!("note: cell {} not meshed: {}", u.label, u.reason);
+        }
         if !crossings.is_empty() {
             eprintln!(
                 "note: {} pairs of triangles intersect (cells interpenetrate slightly where \
