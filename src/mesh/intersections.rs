@@ -112,7 +112,9 @@ fn one_side(t: [Vec3; 3], u: [Vec3; 3], tv: &[u32; 3], uv: &[u32; 3]) -> bool {
         let d = [u[k][0] - t[0][0], u[k][1] - t[0][1], u[k][2] - t[0][2]];
         let h = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
         let bound = 1e-10 * l1 * l2 * (d[0].abs() + d[1].abs() + d[2].abs());
-        if !(h.abs() > bound) || (side != 0.0 && (h > 0.0) != (side > 0.0)) {
+        // (NaN fails `h.abs() > bound`, as it must.)
+        let certain = h.abs() > bound;
+        if !certain || (side != 0.0 && (h > 0.0) != (side > 0.0)) {
             return false;
         }
         side = h;

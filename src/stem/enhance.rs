@@ -630,9 +630,9 @@ fn untangle(
                 1.0 / nbrs.len() as f64,
             );
             let labels = topo.vertex_labels.row(v);
-            let target = targets.and_then(|t| match labels {
-                &[a, b] => t.wall([a, b], x, max),
-                &[a, b, c] => t.junction([a, b, c], x, max),
+            let target = targets.and_then(|t| match *labels {
+                [a, b] => t.wall([a, b], x, max),
+                [a, b, c] => t.junction([a, b, c], x, max),
                 _ => None,
             });
             let goal = match target {

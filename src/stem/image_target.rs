@@ -554,7 +554,8 @@ impl ImageBoundary {
     // ---- queries ----
 
     fn target(&self, g: &Group, x: [f64; 3], max_distance: f64, kind: Kind) -> Option<[f64; 3]> {
-        if !x.iter().all(|v| v.is_finite()) || !(max_distance >= 0.0) {
+        let usable_distance = max_distance >= 0.0;
+        if !x.iter().all(|v| v.is_finite()) || !usable_distance {
             return None;
         }
         let (sh, s) = self.nearest(g, x, max_distance * max_distance)?;
@@ -1003,10 +1004,10 @@ impl MomentLanes {
         inv_r2: f32,
         valid: usize,
     ) {
-        for l in 0..MOMENT_LANES {
-            let qx = ((s[l] & 15) as f32 - rel[0]) * h[0];
-            let qy = (((s[l] >> 4) & 15) as f32 - rel[1]) * h[1];
-            let qz = (((s[l] >> 8) & 15) as f32 - rel[2]) * h[2];
+        for (l, &sl) in s.iter().enumerate() {
+            let qx = ((sl & 15) as f32 - rel[0]) * h[0];
+            let qy = (((sl >> 4) & 15) as f32 - rel[1]) * h[1];
+            let qz = (((sl >> 8) & 15) as f32 - rel[2]) * h[2];
             let u = 1.0 - (qx * qx + qy * qy + qz * qz) * inv_r2;
             let wl = if u > 0.0 && l < valid { u } else { 0.0 };
             self.w[l] += wl;
@@ -1986,7 +1987,7 @@ mod tests {
                         assert!((t[2] - x[2]).abs() < 1e-6, "{x:?} -> {t:?}");
                     }
                     if mode != Smoothing::Nearest {
-                        assert!((t[2] - x[2].max(0.25).min(3.25)).abs() <= r + 1e-9);
+                        assert!((t[2] - x[2].clamp(0.25, 3.25)).abs() <= r + 1e-9);
                     }
                 }
                 // With the background: the cubes based on plane 6 that hold 1, 2 and 3.
