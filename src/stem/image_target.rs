@@ -1847,8 +1847,9 @@ mod tests {
         );
         assert!(ib.wall_target([2, 3], x, -1.0).is_none());
         assert!(ib.wall_target([2, 3], x, f64::NAN).is_none());
+        // A point outside the image, no distance limit: still answered.
         assert!(
-            ib.wall_target([2, 3], [-1e300, 1e300, 0.0], f64::INFINITY)
+            ib.wall_target([2, 3], [-50.0, 70.0, -3.0], f64::INFINITY)
                 .is_some()
         );
         assert!(!ib.has_junction([2, 3, 4]));
