@@ -81,7 +81,7 @@ fn mesh_refuses_unknown_extension_and_method() {
 }
 
 #[test]
-fn mesh_defaults_to_draco_star() {
+fn mesh_defaults_to_draco_stem() {
     let dir = temp_dir("mesh-default-method");
     let ply = dir.join("demo.ply");
     let json = parse(&run_ok(&[
@@ -91,13 +91,26 @@ fn mesh_defaults_to_draco_star() {
         ply.to_str().unwrap(),
         "--json",
     ]));
-    assert_eq!(json.get("method"), &cli_common::Json::Str("draco".into()));
+    assert_eq!(
+        json.get("method"),
+        &cli_common::Json::Str("draco-stem".into())
+    );
     assert!(json.get("seconds").get("optimize").num() > 0.0);
-    // Untangled by default: no crossing walls on the demo, some with the reference placement.
+    assert!(json.get("seconds").get("stem_optimize").num() > 0.0);
+    assert!(json.get("seconds").get("stem_remesh").num() > 0.0);
+    let per_cell = json.get("triangles_per_cell").num();
+    assert!(
+        (60.0..=150.0).contains(&per_cell),
+        "{per_cell} triangles per cell"
+    );
+    // Embedded: no crossing walls after STEM on the demo.
     assert_eq!(json.get("crossing_triangle_pairs").num(), 0.0);
+    // DRACO-Star alone, with the reference's placement: some crossings.
     let reference = parse(&run_ok(&[
         "mesh",
         "--demo",
+        "--method",
+        "draco",
         "-o",
         ply.to_str().unwrap(),
         "--no-untangle",
