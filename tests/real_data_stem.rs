@@ -1,0 +1,113 @@
+//! STEM on the real meristem segmentations of `$DRACOSTEM_DATA` (default `../shared/data`;
+//! fails when missing), default settings: every cell of the DRACO-Star mesh is kept, every
+//! stage leaves a valid tissue mesh, the mesh is at most ~150 triangles per cell, its
+//! triangles are regular, its mean and minimum estimator rise over DRACO-Star's, and its
+//! walls do not cross where DRACO-Star's do not (seg_2_ok). Where DRACO-Star's come
+//! tangled (p194-t2) the crossing pairs STEM leaves are printed, not asserted: it does not
+//! remove them all yet, and the refinement splits each into several.
+
+mod data_common;
+mod draco_common;
+
+use data_common::data_dir;
+use draco_common::{Tissue, assert_mesh_valid};
+use dracostem::draco::pipeline::{DracoOptions, reconstruct};
+use dracostem::mesh::TissueMesh;
+use dracostem::mesh::intersections::crossing_triangle_pairs;
+use dracostem::progress::Progress;
+use dracostem::quality::{
+    Estimator, ImageReference, Quality, QualityOptions, compute_with_reference,
+};
+use dracostem::stem::{StemImage, StemOptions, enhance_observed};
+
+fn quality(tissue: &Tissue, mesh: &TissueMesh) -> Quality {
+    let reference = ImageReference {
+        cells: &tissue.adjacency.cells,
+        corners: &tissue.adjacency.corners,
+    };
+    compute_with_reference(mesh, &tissue.volume, reference, &QualityOptions::default()).unwrap()
+}
+
+/// DRACO-Star then STEM on `relative`; returns the crossing pairs before and after.
+fn draco_stem(relative: &str) -> (usize, usize) {
+    let tissue = Tissue::load(&data_dir().join(relative));
+    let draco = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none())
+        .unwrap()
+        .mesh;
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    let mut stages = 0;
+    let (stem, report) = enhance_observed(
+        &draco,
+        Some(image),
+        &StemOptions::default(),
+        &Progress::none(),
+        &mut |_, m: &TissueMesh| {
+            assert_mesh_valid(m);
+            stages += 1;
+        },
+    )
+    .unwrap();
+    assert!(stages >= 6, "{relative}: {stages} stages observed");
+    let cells = |m: &TissueMesh| m.topology().cell_labels;
+    assert_eq!(cells(&stem), cells(&draco), "{relative}: every cell kept");
+    let per_cell = stem.triangles.len() as f64 / cells(&stem).len() as f64;
+    assert!(
+        per_cell <= 150.0,
+        "{relative}: {per_cell:.1} triangles per cell"
+    );
+    let (before, after) = (quality(&tissue, &draco), quality(&tissue, &stem));
+    let get = |q: &Quality, e| q.get(e).unwrap();
+    eprintln!(
+        "{relative}: mean {:.3} -> {:.3}, min {:.3} -> {:.3}, image accuracy {:.3} -> {:.3}, \
+         eccentricity {:.3} -> {:.3}, {per_cell:.1} triangles per cell, {:.1} s",
+        before.mean,
+        after.mean,
+        before.min,
+        after.min,
+        get(&before, Estimator::ImageAccuracy),
+        get(&after, Estimator::ImageAccuracy),
+        get(&before, Estimator::TriangleEccentricity),
+        get(&after, Estimator::TriangleEccentricity),
+        report.seconds
+    );
+    assert!(after.mean > before.mean + 0.05, "{relative}: mean");
+    assert!(after.min > before.min + 0.3, "{relative}: min");
+    assert!(get(&after, Estimator::ImageAccuracy) > get(&before, Estimator::ImageAccuracy) + 0.03);
+    assert!(
+        get(&after, Estimator::TriangleEccentricity) >= 0.88,
+        "{relative}: eccentricity"
+    );
+    let c2 = Estimator::Cell2Adjacency;
+    assert!(
+        get(&after, c2) >= get(&before, c2),
+        "{relative}: cell 2-adjacency"
+    );
+    let crossings = (
+        crossing_triangle_pairs(&draco).len(),
+        crossing_triangle_pairs(&stem).len(),
+    );
+    assert_eq!(report.crossing_triangle_pairs, crossings.1);
+    crossings
+}
+
+#[test]
+fn stem_on_seg_2_ok_is_embedded_and_better_than_draco_star() {
+    let (before, after) = draco_stem("vplants/mars_alt_test/seg_2_ok.inr.gz");
+    assert_eq!(before, 0);
+    assert_eq!(after, 0, "seg_2_ok: crossing pairs after STEM");
+}
+
+#[test]
+fn stem_on_p194_t2_reduces_the_crossings_it_gets() {
+    let (before, after) =
+        draco_stem("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz");
+    eprintln!("p194-t2: {before} crossing pairs from DRACO-Star, {after} after STEM");
+    assert!(before > 0);
+    assert!(
+        after < before,
+        "p194-t2: {before} -> {after} crossing pairs"
+    );
+}
