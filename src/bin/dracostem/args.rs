@@ -113,7 +113,7 @@ fn metavar(name: &str) -> &'static str {
         "report" => "DIR",
         "seed" => "N",
         "background" => "LABEL",
-        "method" => "voronoi|draco|layers",
+        "method" => "draco-stem|draco|voronoi|layers[-stem]",
         "triangulation" => "star|cdt",
         "preset" => "default|hard",
         "shape" => "NX,NY,NZ",

@@ -22,7 +22,7 @@ pub const STEM_SPECS: &[OptSpec] = &[
     OptSpec {
         name: "triangles-per-cell",
         takes_value: true,
-        help: "triangles per cell aimed at by the automatic edge length (default 150)",
+        help: "triangles per cell surface aimed at by the automatic edge length (default 150)",
     },
     OptSpec {
         name: "stem-iterations",
@@ -141,7 +141,9 @@ pub fn help() -> String {
         "usage: dracostem enhance MESH.ply IMAGE -o OUT.(ply|vtu|msh|obj) [options]\n\n\
          Enhances a tissue mesh (cell-complex PLY, e.g. from `dracostem mesh --method draco`\n\
          or another mesher) with STEM against its label image: remeshed to a regular\n\
-         mesh, walls attached to the image boundaries, no intersecting triangles.\n\n{specs}"
+         mesh, walls attached to the image boundaries, every move checked so that no\n\
+         new intersection appears (crossings the input comes with are reduced, not always\n\
+         removed: see `crossings_after_untangle` in --json).\n\n{specs}"
     )
 }
 
