@@ -337,14 +337,8 @@ pub fn enhance_observed(
     }
     if options.remesh_iterations > 0 {
         progress.report("stem remesh", 0.0)?;
-        let fixed = image_corner_flags(&work, image);
-        let remesh_options = RemeshOptions {
-            iterations: options.remesh_iterations,
-            ..RemeshOptions::new(report.edge_length)
-        };
-        let (remeshed, r) = remesh(&work, &fixed, &remesh_options)?;
-        work = remeshed;
-        report.remesh = r;
+        (work, report.remesh) =
+            remesh_keeping_corners(&work, image, report.edge_length, options.remesh_iterations)?;
         tolerated = crossing_triangle_pairs(&work);
         stage_done("remesh", &work)?;
     }
@@ -384,14 +378,8 @@ pub fn enhance_observed(
 
     if options.polish_iterations > 0 {
         progress.report("stem polish", 0.0)?;
-        let fixed = image_corner_flags(&work, image);
-        let polish_options = RemeshOptions {
-            iterations: options.polish_iterations,
-            ..RemeshOptions::new(report.edge_length)
-        };
-        let (polished, r) = remesh(&work, &fixed, &polish_options)?;
-        work = polished;
-        report.polish = r;
+        (work, report.polish) =
+            remesh_keeping_corners(&work, image, report.edge_length, options.polish_iterations)?;
         tolerated = crossing_triangle_pairs(&work);
         stage_done("polish", &work)?;
     }
@@ -444,6 +432,21 @@ pub fn enhance_observed(
     report.seconds = start.elapsed().as_secs_f64();
     progress.report("stem", 1.0)?;
     Ok((work, report))
+}
+
+/// Remeshes `mesh` to edge length `length` for `iterations` iterations, the mesh corners
+/// that match an image corner kept in place.
+fn remesh_keeping_corners(
+    mesh: &TissueMesh,
+    image: Option<StemImage>,
+    length: f64,
+    iterations: usize,
+) -> Result<(TissueMesh, RemeshReport)> {
+    let options = RemeshOptions {
+        iterations,
+        ..RemeshOptions::new(length)
+    };
+    remesh(mesh, &image_corner_flags(mesh, image), &options)
 }
 
 /// Flags of the vertices that are mesh corners matching an image corner (they must not be
@@ -510,7 +513,7 @@ fn project_onto_surface(
     tolerated: &mut Vec<[u32; 2]>,
 ) -> GuardStats {
     let topo = mesh.topology();
-    let skeleton = Skeleton::new(mesh, &topo, Some(&image_corner_flags_from(&topo, mesh)));
+    let skeleton = Skeleton::new(mesh, &topo, None);
     let max = options.optimize.attach_max_distance;
     let proposed: Vec<Vec3> = (0..mesh.vertices.len())
         .map(|v| {
@@ -556,11 +559,6 @@ fn tangled_region(
         region.dedup();
     }
     region
-}
-
-/// No vertex is fixed by the projection itself beyond the skeleton's corners.
-fn image_corner_flags_from(_topo: &crate::mesh::Topology, mesh: &TissueMesh) -> Vec<bool> {
-    vec![false; mesh.vertices.len()]
 }
 
 /// Local untangling: the vertices around intersecting pairs move towards the mean of their
