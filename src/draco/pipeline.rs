@@ -403,13 +403,24 @@ fn dual_mesh_timed(
     let dual = timed(&mut timings.dual, || {
         dualize(complex, input.volume, input.corners, &options.dual)
     })?;
-    progress.report("triangulate", 0.0)?;
-    let mesh = timed(&mut timings.triangulate, || {
-        let mesh = triangulate(&dual, options.triangulation)?;
-        crate::mesh::invariants::check(&mesh)?;
-        Ok::<_, Error>(mesh)
-    })?;
+    let mesh = triangulated(&dual, options, progress, timings)?;
     Ok((dual, mesh))
+}
+
+/// The triangle mesh of the interfaces of `dual`, checked against `mesh::invariants`
+/// (the "triangulate" step of both reconstructions).
+fn triangulated(
+    dual: &DualComplex,
+    options: &DracoOptions,
+    progress: &Progress,
+    timings: &mut StepTimings,
+) -> Result<TissueMesh> {
+    progress.report("triangulate", 0.0)?;
+    timed(&mut timings.triangulate, || {
+        let mesh = triangulate(dual, options.triangulation)?;
+        crate::mesh::invariants::check(&mesh)?;
+        Ok(mesh)
+    })
 }
 
 /// Runs `f`, adding its wall-clock time to `slot`.
@@ -584,12 +595,7 @@ fn sheet_mesh_timed(
     let dual = timed(&mut timings.dual, || {
         dualize_sheet(sheet, input.cells, input.walls, input.volume, &options.dual)
     })?;
-    progress.report("triangulate", 0.0)?;
-    let mesh = timed(&mut timings.triangulate, || {
-        let mesh = triangulate(&dual, options.triangulation)?;
-        crate::mesh::invariants::check(&mesh)?;
-        Ok::<_, Error>(mesh)
-    })?;
+    let mesh = triangulated(&dual, options, progress, timings)?;
     Ok((dual, mesh))
 }
 
