@@ -43,6 +43,7 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "smoothing_iterations" => options.smoothing_iterations = n(),
         "polish_iterations" => options.polish_iterations = n(),
         "untangle_rounds" => options.untangle_rounds = n(),
+        "untangle_reach" => options.untangle_reach = f(),
         _ => panic!("unknown key {key}"),
     }
 }
@@ -120,8 +121,9 @@ fn main() {
             let q = compute_intrinsic(m, &QualityOptions::default()).unwrap();
             let get = |e| q.get(e).unwrap_or(f64::NAN);
             println!(
-                "  after {stage:>14}: {} triangles, eccentricity {:.3}, valence {:.3}, area deviation {:.3}",
+                "  after {stage:>14}: {} triangles, {} crossings, eccentricity {:.3}, valence {:.3}, area deviation {:.3}",
                 m.triangles.len(),
+                crossing_triangle_pairs(m).len(),
                 get(Estimator::TriangleEccentricity),
                 get(Estimator::VertexValence),
                 get(Estimator::TriangleAreaDeviation),
@@ -146,7 +148,7 @@ fn main() {
             r.edge_length,
             r.untangle_input.seconds,
             r.untangle.seconds,
-            r.untangle_input.crossings_before,
+            r.input_crossings,
             r.crossing_triangle_pairs,
             r.split.1,
             r.remesh.seconds,
@@ -167,5 +169,13 @@ fn main() {
             r.seconds
         );
         scores("DRACO-STEM", &mesh, &volume, reference);
+        if let Some(out) = std::env::var_os("STEM_BENCH_OUT") {
+            dracostem::io::write(
+                &mesh,
+                std::path::Path::new(&out),
+                dracostem::io::Format::Ply,
+            )
+            .unwrap();
+        }
     }
 }

@@ -233,7 +233,7 @@ impl From<&StemReport> for dracostem_stem_report {
         let n = |x: usize| x as u64;
         dracostem_stem_report {
             edge_length: r.edge_length,
-            input_crossings: n(r.untangle_input.crossings_before),
+            input_crossings: n(r.input_crossings),
             split_triangles: n(r.split.0),
             split_seconds: r.split.1,
             remesh_splits: n(r.remesh.splits),

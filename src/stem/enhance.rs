@@ -20,14 +20,16 @@ use std::time::Instant;
 
 use super::flip::{FlipEnergy, flip_edges};
 use super::forces::{AttachTargets, ForceWeights};
-use super::guard::{GuardStats, apply_moves, apply_moves_within};
+use super::guard::{GuardStats, apply_moves};
 use super::image_target::{BoundaryOptions, ImageBoundary};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize};
 use super::remesh::{RemeshOptions, RemeshReport, remesh};
 use super::skeleton::{Skeleton, VertexKind};
 use super::split::split_triangles;
+pub use super::untangle::UntangleReport;
+use super::untangle::{RELAX_ITERATIONS, relax_tangled_walls, untangle};
 use crate::analysis::Corner;
-use crate::geometry::vec::{Vec3, add, distance, scale, sub, triangle_area};
+use crate::geometry::vec::{Vec3, add, distance, scale, triangle_area};
 use crate::image::LabelVolume;
 use crate::mesh::intersections::crossing_triangle_pairs;
 use crate::mesh::{TissueMesh, invariants};
@@ -74,8 +76,12 @@ pub struct StemOptions {
     pub polish_iterations: usize,
     /// Iterations of the final Taubin smoothing with fixed corners (reference step 3).
     pub smoothing_iterations: usize,
-    /// Rounds of local untangling (before remeshing and at the end).
+    /// Rounds of local untangling (after remeshing and at the end).
     pub untangle_rounds: usize,
+    /// Distance (µm) within which the untangling pulls a vertex to its image target: longer
+    /// than the attachment's, since a tangle is where the mesh is far from the image (the
+    /// cut surface of a cell at the image border, say).
+    pub untangle_reach: f64,
 }
 
 impl Default for StemOptions {
@@ -92,21 +98,9 @@ impl Default for StemOptions {
             polish_iterations: 2,
             smoothing_iterations: 0,
             untangle_rounds: 20,
+            untangle_reach: 8.0,
         }
     }
-}
-
-/// Counts and seconds of an untangling stage.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct UntangleReport {
-    /// Intersecting triangle pairs before.
-    pub crossings_before: usize,
-    /// Intersecting triangle pairs after.
-    pub crossings_after: usize,
-    /// Rounds run.
-    pub rounds: usize,
-    /// Wall-clock seconds.
-    pub seconds: f64,
 }
 
 /// What [`enhance`] did, stage by stage.
@@ -114,7 +108,10 @@ pub struct UntangleReport {
 pub struct StemReport {
     /// The target edge length used, µm.
     pub edge_length: f64,
-    /// Untangling of the input.
+    /// Intersecting triangle pairs of the input mesh.
+    pub input_crossings: usize,
+    /// Untangling of the crossings the input came with, after the remeshing (where the
+    /// walls have vertices of their own to move).
     pub untangle_input: UntangleReport,
     /// Triangles after the 1→4 split (0 when skipped) and its seconds.
     pub split: (usize, f64),
@@ -214,6 +211,7 @@ fn validate(options: &StemOptions) -> Result<()> {
     positive("sigma", options.optimize.sigma)?;
     positive("taubin_sigma", options.optimize.taubin_sigma)?;
     positive("attach_max_distance", options.optimize.attach_max_distance)?;
+    positive("untangle_reach", options.untangle_reach)?;
     let d = options.optimize.sigma_decay;
     if !(d.is_finite() && d > 0.0 && d <= 1.0) {
         return Err(Error::invalid(format!(
@@ -302,6 +300,7 @@ pub fn enhance_observed(
     };
     let mut work = mesh.clone();
     let mut tolerated = crossing_triangle_pairs(&work);
+    report.input_crossings = tolerated.len();
 
     // The image boundary index (attachment, projection).
     let boundary = match image {
@@ -315,17 +314,6 @@ pub fn enhance_observed(
         None => None,
     };
     let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
-
-    let corners_now = corner_targets(&work, image);
-    report.untangle_input = untangle(
-        &mut work,
-        &mut tolerated,
-        targets,
-        &corners_now,
-        options,
-        progress,
-    )?;
-    stage_done("untangle input", &work)?;
 
     if options.split && mean_edge_length(&work) > SPLIT_ABOVE * report.edge_length {
         progress.report("stem split", 0.0)?;
@@ -342,6 +330,9 @@ pub fn enhance_observed(
         tolerated = crossing_triangle_pairs(&work);
         stage_done("remesh", &work)?;
     }
+    report.untangle_input =
+        untangle_stage(&mut work, &mut tolerated, targets, image, options, progress)?;
+    stage_done("untangle input", &work)?;
     if let (Some(b), true) = (boundary.as_ref(), options.project_surface) {
         progress.report("stem project", 0.0)?;
         let t = Instant::now();
@@ -414,15 +405,7 @@ pub fn enhance_observed(
         stage_done("smooth", &work)?;
     }
 
-    let corners_now = corner_targets(&work, image);
-    report.untangle = untangle(
-        &mut work,
-        &mut tolerated,
-        targets,
-        &corners_now,
-        options,
-        progress,
-    )?;
+    report.untangle = untangle_stage(&mut work, &mut tolerated, targets, image, options, progress)?;
     stage_done("untangle", &work)?;
     let left = crossing_triangle_pairs(&work);
     report.crossing_triangle_pairs = left.len();
@@ -535,43 +518,21 @@ fn project_onto_surface(
     apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated)
 }
 
-/// The vertices of the intersecting pairs' triangles, grown by `rings` rings.
-fn tangled_region(
-    mesh: &TissueMesh,
-    topo: &crate::mesh::Topology,
-    pairs: &[[u32; 2]],
-    rings: usize,
-) -> Vec<u32> {
-    let mut region: Vec<u32> = pairs
-        .iter()
-        .flatten()
-        .flat_map(|&t| mesh.triangles[t as usize])
-        .collect();
-    region.sort_unstable();
-    region.dedup();
-    for _ in 0..rings {
-        let grown: Vec<u32> = region
-            .iter()
-            .flat_map(|&v| topo.vertex_neighbors.row(v as usize).iter().copied())
-            .collect();
-        region.extend(grown);
-        region.sort_unstable();
-        region.dedup();
-    }
-    region
-}
+/// Levels of [`relax_tangled_walls`] tried by an untangling stage (0: the tangled walls;
+/// 1: every wall of their cells; 2: of the neighbouring cells too).
+const RELAX_LEVELS: usize = 3;
 
-/// Local untangling: the vertices around intersecting pairs move towards the mean of their
-/// smoothing neighbours and their image target (wall or junction boundary of their labels,
-/// image corner position for corners); the region grows by a ring every other round. The
-/// triangles of the region may cross each other on the way (their pairs are tolerated while
-/// they rearrange), never a triangle outside it, so each round can only shrink the tangle's
-/// reach: the image boundaries the vertices are pulled to do not cross.
-fn untangle(
+/// Relaxation/smoothing cycles of an untangling stage (each relaxes the tangled walls,
+/// then runs the smoothing rounds; the stage stops when a cycle removes nothing).
+const UNTANGLE_CYCLES: usize = 3;
+
+/// One untangling stage: cycles of the relaxation of the tangled walls at growing levels
+/// and of the local smoothing rounds of [`untangle`] for what is left.
+fn untangle_stage(
     mesh: &mut TissueMesh,
     tolerated: &mut Vec<[u32; 2]>,
     targets: Option<&dyn AttachTargets>,
-    corners: &[(u32, Vec3)],
+    image: Option<StemImage>,
     options: &StemOptions,
     progress: &Progress,
 ) -> Result<UntangleReport> {
@@ -580,80 +541,31 @@ fn untangle(
         crossings_before: tolerated.len(),
         ..UntangleReport::default()
     };
-    let topo = mesh.topology();
-    let skeleton = Skeleton::new(mesh, &topo, None);
-    let max = options.optimize.attach_max_distance;
-    let mut step = 0.7;
-    let mut rings = 1;
-    for round in 0..options.untangle_rounds {
-        if tolerated.is_empty() {
+    if options.untangle_rounds == 0 {
+        report.crossings_after = tolerated.len();
+        return Ok(report);
+    }
+    let corners = corner_targets(mesh, image);
+    for _ in 0..UNTANGLE_CYCLES {
+        let before = tolerated.len();
+        if before == 0 {
             break;
         }
-        progress.report(
-            "stem untangle",
-            round as f64 / options.untangle_rounds as f64,
+        report.relaxed +=
+            relax_tangled_walls(mesh, tolerated, &corners, RELAX_LEVELS, RELAX_ITERATIONS);
+        let rounds = untangle(
+            mesh,
+            tolerated,
+            targets,
+            &corners,
+            options.untangle_rounds,
+            options.untangle_reach,
+            progress,
         )?;
-        let region = tangled_region(mesh, &topo, tolerated, rings);
-        let mut free = vec![false; mesh.triangles.len()];
-        for &v in &region {
-            for &t in topo.vertex_triangles.row(v as usize) {
-                free[t as usize] = true;
-            }
+        report.rounds += rounds.rounds;
+        if tolerated.len() >= before {
+            break;
         }
-        let mut proposed = mesh.vertices.clone();
-        for &v in &region {
-            let v = v as usize;
-            let x = mesh.vertices[v];
-            let nbrs: &[u32] = match skeleton.kind(v) {
-                VertexKind::Wall => topo.vertex_neighbors.row(v),
-                VertexKind::Junction => skeleton.line_neighbors.row(v),
-                VertexKind::Corner => {
-                    // To its image corner when it has one, else to the mean of its
-                    // neighbours: the corners of a coarse mesh are most of its vertices.
-                    match corners.binary_search_by_key(&(v as u32), |c| c.0) {
-                        Ok(i) => {
-                            proposed[v] = add(x, scale(sub(corners[i].1, x), step));
-                            continue;
-                        }
-                        Err(_) => topo.vertex_neighbors.row(v),
-                    }
-                }
-            };
-            if nbrs.is_empty() {
-                continue;
-            }
-            let mean = scale(
-                nbrs.iter()
-                    .fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
-                1.0 / nbrs.len() as f64,
-            );
-            let labels = topo.vertex_labels.row(v);
-            let target = targets.and_then(|t| match *labels {
-                [a, b] => t.wall([a, b], x, max),
-                [a, b, c] => t.junction([a, b, c], x, max),
-                _ => None,
-            });
-            let goal = match target {
-                Some(p) => scale(add(mean, p), 0.5),
-                None => mean,
-            };
-            proposed[v] = add(x, scale(sub(goal, x), step));
-        }
-        // The region may rearrange freely, but a round that leaves more intersecting
-        // pairs than it found is undone and tried again with every move guarded (which
-        // never adds a pair); then the next round takes a shorter step, a wider region.
-        let (before, pairs_before) = (mesh.vertices.clone(), tolerated.clone());
-        apply_moves_within(mesh, &topo.vertex_triangles, &proposed, tolerated, &free);
-        if tolerated.len() > pairs_before.len() {
-            mesh.vertices = before;
-            *tolerated = pairs_before.clone();
-            apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated);
-        }
-        if tolerated.len() >= pairs_before.len() {
-            step = if step < 0.1 { 0.7 } else { step * 0.5 };
-            rings += 1;
-        }
-        report.rounds += 1;
     }
     report.crossings_after = tolerated.len();
     report.seconds = start.elapsed().as_secs_f64();

@@ -113,6 +113,13 @@ pub struct BoundaryOptions {
     /// centred on the nearest sample, each further one on the previous target (a moving
     /// least-squares projection).
     pub fit_iterations: usize,
+    /// Treat the space outside the image box as background (default): a cell cut by the
+    /// image border then has a wall with the background on the box face (its cut
+    /// surface, as in CGAL's labelled-image domain), and junction lines where two cells
+    /// meet there, so that STEM attaches a cut cell's closing surface to the box face
+    /// instead of leaving it without a target. `false` indexes only the faces inside the
+    /// box.
+    pub outside_is_background: bool,
 }
 
 impl Default for BoundaryOptions {
@@ -122,6 +129,7 @@ impl Default for BoundaryOptions {
             smoothing: Smoothing::Fit,
             bin_voxels: DEFAULT_BIN_VOXELS,
             fit_iterations: DEFAULT_FIT_ITERATIONS,
+            outside_is_background: true,
         }
     }
 }
@@ -322,6 +330,9 @@ pub struct ImageBoundary {
     smoothing: Smoothing,
     fit_iterations: usize,
     background: u32,
+    /// Added to a query position (µm) to get index coordinates: one voxel when the index
+    /// was built on the image padded with a layer of background, else 0.
+    shift: [f64; 3],
     /// The bins, group after group, sorted by key within a group, then a sentinel whose
     /// start is the number of samples.
     bins: Vec<Bin>,
@@ -349,6 +360,7 @@ impl PartialEq for ImageBoundary {
             && self.smoothing == other.smoothing
             && self.fit_iterations == other.fit_iterations
             && self.background == other.background
+            && self.shift == other.shift
             && self.bins == other.bins
             && self.cells == other.cells
             && self.samples == other.samples
@@ -379,9 +391,9 @@ impl ImageBoundary {
     pub fn build(volume: &LabelVolume, options: &BoundaryOptions) -> ImageBoundary {
         let start = Instant::now();
         let mut boundary = match volume.data() {
-            LabelData::U8(v) => build_samples(v, volume, options),
-            LabelData::U16(v) => build_samples(v, volume, options),
-            LabelData::U32(v) => build_samples(v, volume, options),
+            LabelData::U8(v) => build_padded(v, volume, options),
+            LabelData::U16(v) => build_padded(v, volume, options),
+            LabelData::U32(v) => build_padded(v, volume, options),
         };
         boundary.build_seconds = start.elapsed().as_secs_f64();
         boundary
@@ -536,6 +548,7 @@ impl ImageBoundary {
             smoothing: options.smoothing,
             fit_iterations: options.fit_iterations.max(1),
             background: volume.background(),
+            shift: [0.0; 3],
             bins: vec![Bin::default()],
             cells: Vec::new(),
             samples: Vec::new(),
@@ -558,6 +571,19 @@ impl ImageBoundary {
         if !x.iter().all(|v| v.is_finite()) || !usable_distance {
             return None;
         }
+        let x = std::array::from_fn(|a| x[a] + self.shift[a]);
+        let t = self.target_shifted(g, x, max_distance, kind)?;
+        Some(std::array::from_fn(|a| t[a] - self.shift[a]))
+    }
+
+    /// [`ImageBoundary::target`] in index coordinates.
+    fn target_shifted(
+        &self,
+        g: &Group,
+        x: [f64; 3],
+        max_distance: f64,
+        kind: Kind,
+    ) -> Option<[f64; 3]> {
         let (sh, s) = self.nearest(g, x, max_distance * max_distance)?;
         if self.smoothing == Smoothing::Nearest || self.radius <= 0.0 {
             return Some(s);
@@ -933,7 +959,9 @@ impl ImageBoundary {
         let mut out = Vec::new();
         for t in g.start..g.end {
             let b = self.grid.coords(self.bins[t].key);
-            self.for_samples(t, b, |p| out.push(p));
+            self.for_samples(t, b, |p| {
+                out.push(std::array::from_fn(|a| p[a] - self.shift[a]))
+            });
         }
         out
     }
@@ -1207,11 +1235,16 @@ trait Label:
     Copy + Eq + Default + Send + Sync + BitXor<Output = Self> + BitOr<Output = Self> + 'static
 {
     fn get(self) -> u32;
+    /// The sample of label `v` (which fits the type: it is a label of the volume).
+    fn of(v: u32) -> Self;
 }
 
 impl Label for u8 {
     fn get(self) -> u32 {
         self as u32
+    }
+    fn of(v: u32) -> Self {
+        v as u8
     }
 }
 
@@ -1219,11 +1252,17 @@ impl Label for u16 {
     fn get(self) -> u32 {
         self as u32
     }
+    fn of(v: u32) -> Self {
+        v as u16
+    }
 }
 
 impl Label for u32 {
     fn get(self) -> u32 {
         self
+    }
+    fn of(v: u32) -> Self {
+        v
     }
 }
 
@@ -1277,12 +1316,10 @@ struct Part {
 impl Part {
     /// Sorts the packed sample positions and splits them into bins.
     fn from_positions(mut positions: Vec<u64>) -> Part {
-        if std::env::var("NOSORT").is_err() {
-            if positions.len() > 1 << 16 {
-                positions.par_sort_unstable();
-            } else {
-                positions.sort_unstable();
-            }
+        if positions.len() > 1 << 16 {
+            positions.par_sort_unstable();
+        } else {
+            positions.sort_unstable();
         }
         let mut part = Part {
             samples: Vec::with_capacity(positions.len()),
@@ -1579,13 +1616,62 @@ fn scan_slab<T: Label>(
     scan.finish()
 }
 
-fn build_samples<T: Label>(
+/// Builds the index of `data`, padded with a layer of background first when
+/// [`BoundaryOptions::outside_is_background`] asks for it and a cell touches the border.
+fn build_padded<T: Label>(
     data: &[T],
     volume: &LabelVolume,
     options: &BoundaryOptions,
 ) -> ImageBoundary {
-    let mut out = ImageBoundary::empty(volume, options);
     let shape = volume.shape();
+    let background = T::of(volume.background());
+    if !options.outside_is_background || !touches_border(data, shape, background) {
+        return build_samples(data, shape, volume, options);
+    }
+    let padded = pad(data, shape, background);
+    let mut out = build_samples(&padded, shape.map(|n| n + 2), volume, options);
+    out.shift = volume.voxel_size();
+    out
+}
+
+/// Whether a voxel on a face of the box is not `background` (false for a malformed
+/// `data`, which the build then treats as empty).
+fn touches_border<T: Label>(data: &[T], [nx, ny, nz]: [usize; 3], background: T) -> bool {
+    if nx * ny * nz != data.len() || data.is_empty() {
+        return false;
+    }
+    let at = |i: usize, j: usize, k: usize| data[i + nx * (j + ny * k)] != background;
+    let plane = nx * ny;
+    data[..plane].iter().any(|&v| v != background)
+        || data[plane * (nz - 1)..].iter().any(|&v| v != background)
+        || (0..nz).any(|k| {
+            (0..nx).any(|i| at(i, 0, k) || at(i, ny - 1, k))
+                || (0..ny).any(|j| at(0, j, k) || at(nx - 1, j, k))
+        })
+}
+
+/// `data` inside one layer of `background` on every side (shape + 2 per axis).
+fn pad<T: Label>(data: &[T], [nx, ny, nz]: [usize; 3], background: T) -> Vec<T> {
+    let (px, py) = (nx + 2, ny + 2);
+    let mut out = vec![background; px * py * (nz + 2)];
+    for k in 0..nz {
+        for j in 0..ny {
+            let src = nx * (j + ny * k);
+            let dst = 1 + px * (j + 1 + py * (k + 1));
+            out[dst..dst + nx].copy_from_slice(&data[src..src + nx]);
+        }
+    }
+    out
+}
+
+/// Builds the index of `data` of `shape` (the voxel size and background of `volume`).
+fn build_samples<T: Label>(
+    data: &[T],
+    shape: [usize; 3],
+    volume: &LabelVolume,
+    options: &BoundaryOptions,
+) -> ImageBoundary {
+    let mut out = ImageBoundary::empty(volume, options);
     let count = shape.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
     if data.is_empty() || count != Some(data.len()) {
         return out;
@@ -1771,8 +1857,71 @@ mod tests {
         BoundaryOptions {
             smoothing,
             bin_voxels,
+            outside_is_background: false,
             ..BoundaryOptions::default()
         }
+    }
+
+    /// The default options, indexing only the faces inside the box.
+    fn inside_only() -> BoundaryOptions {
+        BoundaryOptions {
+            outside_is_background: false,
+            ..BoundaryOptions::default()
+        }
+    }
+
+    #[test]
+    fn the_outside_of_the_box_is_background_for_cut_cells() {
+        // Two cells fill the box (x < 6 -> 2, else 3), no background voxel at all.
+        let vs = [0.5, 0.4, 0.3];
+        let volume = volume_of([12, 10, 9], vs, 1, 2, |i, _, _| 2 + (i >= 6) as u32);
+        let inside = ImageBoundary::build(&volume, &options(Smoothing::Fit, 4));
+        assert!(!inside.has_wall([2, 1]) && inside.surface_target([0.0; 3], 100.0).is_none());
+        let ib = ImageBoundary::build(&volume, &BoundaryOptions::default());
+        assert!(ib.has_wall([2, 1]) && ib.has_wall([3, 1]) && ib.has_wall([2, 3]));
+        assert!(ib.has_junction([1, 2, 3]));
+        // Cell 2's cut surface on the x = 0 face of the box lies half a voxel out.
+        let t = ib.wall_target([2, 1], [0.4, 2.0, 1.2], 10.0).unwrap();
+        assert!((t[0] + 0.25).abs() < 1e-9, "{t:?}");
+        assert!(
+            (t[1] - 2.0).abs() < 1e-9 && (t[2] - 1.2).abs() < 1e-9,
+            "{t:?}"
+        );
+        // The y = max face (y = 9.5 voxels = 3.8 µm) of cell 3.
+        let t = ib.surface_target([4.0, 3.5, 1.2], 10.0).unwrap();
+        assert!((t[1] - 3.8).abs() < 1e-9, "{t:?}");
+        // The junction of both cells with the outside on the z = 0 face: x = 2.75, z = -0.15.
+        let t = ib
+            .junction_target([1, 2, 3], [2.7, 2.0, 0.1], 10.0)
+            .unwrap();
+        assert!(
+            (t[0] - 2.75).abs() < 1e-9 && (t[2] + 0.15).abs() < 1e-9,
+            "{t:?}"
+        );
+        // The inner wall is where it was, every sample reported in image coordinates.
+        let sorted = |mut w: Vec<[f64; 3]>| {
+            w.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            w
+        };
+        let (wall, before) = (
+            sorted(ib.wall_samples([2, 3])),
+            sorted(inside.wall_samples([2, 3])),
+        );
+        assert_eq!(wall.len(), before.len());
+        assert!(
+            wall.iter()
+                .zip(&before)
+                .all(|(p, q)| norm(sub(*p, *q)) < 1e-9)
+        );
+        assert!(wall.iter().all(|p| (p[0] - 2.75).abs() < 1e-9));
+        // A one-voxel cell is closed by its six faces with the outside.
+        let one = volume_of([1, 1, 1], [1.0; 3], 1, 1, |_, _, _| 5);
+        assert_eq!(
+            ImageBoundary::build(&one, &BoundaryOptions::default())
+                .stats()
+                .faces,
+            6
+        );
     }
 
     const MODES: [Smoothing; 3] = [Smoothing::Nearest, Smoothing::Mean, Smoothing::Fit];
@@ -1830,7 +1979,7 @@ mod tests {
     fn none_for_absent_non_adjacent_and_invalid_queries() {
         // Stripes 2 | 3 | 4 along x, no background voxel.
         let volume = volume_of([9, 5, 4], [1.0; 3], 1, 2, |i, _, _| 2 + (i / 3) as u32);
-        let ib = ImageBoundary::build(&volume, &BoundaryOptions::default());
+        let ib = ImageBoundary::build(&volume, &inside_only());
         let x = [4.0, 2.0, 1.0];
         assert!(ib.wall_target([2, 3], x, 5.0).is_some());
         assert!(ib.wall_target([4, 3], x, 5.0).is_some());
@@ -2244,12 +2393,12 @@ mod tests {
     #[test]
     fn degenerate_images() {
         let one = volume_of([1, 1, 1], [1.0; 3], 1, 1, |_, _, _| 5);
-        let ib = ImageBoundary::build(&one, &BoundaryOptions::default());
+        let ib = ImageBoundary::build(&one, &inside_only());
         assert_eq!(ib.stats().faces, 0);
         assert!(ib.surface_target([0.0; 3], f64::INFINITY).is_none());
         // A single label fills the image: no boundary at all.
         let uniform = volume_of([20, 19, 18], [0.5; 3], 1, 2, |_, _, _| 3);
-        let ib = ImageBoundary::build(&uniform, &BoundaryOptions::default());
+        let ib = ImageBoundary::build(&uniform, &inside_only());
         let s = ib.stats();
         assert_eq!((s.faces, s.pairs, s.triples, s.bins), (0, 0, 0, 0));
         assert!(ib.wall_target([3, 1], [1.0; 3], 100.0).is_none());
@@ -2260,7 +2409,7 @@ mod tests {
             let v = volume_of(shape, [0.5; 3], 1, 2, |i, j, k| {
                 1 + ((i + j + k) % 3 == 0) as u32 + (i + 2 * j + k > 6) as u32
             });
-            let ib = ImageBoundary::build(&v, &BoundaryOptions::default());
+            let ib = ImageBoundary::build(&v, &inside_only());
             assert_eq!(ib.stats().junction_samples, 0, "no 2x2x2 cube");
             assert!(ib.stats().faces > 0);
             for pair in ib.pairs().collect::<Vec<_>>() {
@@ -2278,7 +2427,7 @@ mod tests {
                 if i < 4 { u32::MAX } else { 0 }
             },
         );
-        let ib = ImageBoundary::build(&row, &BoundaryOptions::default());
+        let ib = ImageBoundary::build(&row, &inside_only());
         let t = ib.surface_target([5.0, 3.0, -2.0], f64::INFINITY).unwrap();
         assert!(norm(sub(t, [0.7, 0.0, 0.0])) < 1e-9, "{t:?}");
         assert!(ib.wall_target([0, u32::MAX], [0.0; 3], 0.71).is_some());

@@ -12,5 +12,6 @@ pub mod optimize;
 pub mod remesh;
 pub mod skeleton;
 pub mod split;
+pub mod untangle;
 
 pub use enhance::{StemImage, StemOptions, StemReport, enhance, enhance_observed};

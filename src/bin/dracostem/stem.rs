@@ -68,7 +68,7 @@ pub fn stem_options(args: &Args) -> Result<StemOptions, CliError> {
 pub fn report_json(r: &StemReport) -> Json {
     Json::object()
         .with("edge_length", r.edge_length)
-        .with("input_crossings", r.untangle_input.crossings_before)
+        .with("input_crossings", r.input_crossings)
         .with("split_triangles", r.split.0)
         .with(
             "remesh",

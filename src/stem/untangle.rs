@@ -1,0 +1,368 @@
+//! Untangling: removing the intersecting triangle pairs a tissue mesh comes with (DRACO's
+//! dual leaves some where its cells are cut by the image border or its adjacency is
+//! wrong). Two tools, both local to the tangled walls and both kept only when they leave
+//! fewer intersecting pairs than they found:
+//! - [`relax_tangled_walls`]: the walls of the intersecting triangles (and, at higher
+//!   levels, every wall of their cells) are rebuilt as harmonic (Tutte) surfaces of their
+//!   junction lines: junction-line vertices evenly between the line's ends, wall vertices
+//!   at the mean of their neighbours, iterated to convergence with the rest of the mesh
+//!   fixed. A wall whose boundary is a plane convex polygon is then embedded (Tutte's
+//!   theorem), and the walls of a cell become the spanning surfaces of its junction
+//!   skeleton, which the folds of a tangle do not survive.
+//! - [`untangle`]: vertex by vertex towards the mean of their neighbours and their image
+//!   target, a few steps at a time, the moves guarded outside the tangled region.
+
+use std::time::Instant;
+
+use super::forces::AttachTargets;
+use super::guard::{apply_moves, apply_moves_within};
+use super::skeleton::{Skeleton, VertexKind};
+use crate::Result;
+use crate::geometry::vec::{Vec3, add, scale, sub};
+use crate::mesh::intersections::crossings_involving;
+use crate::mesh::{TissueMesh, Topology};
+use crate::progress::Progress;
+
+/// Counts and seconds of an untangling stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct UntangleReport {
+    /// Intersecting triangle pairs before.
+    pub crossings_before: usize,
+    /// Intersecting triangle pairs after.
+    pub crossings_after: usize,
+    /// Rounds run.
+    pub rounds: usize,
+    /// Pairs removed by the relaxation of tangled walls.
+    pub relaxed: usize,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// Jacobi iterations of the harmonic relaxation (the tangled walls of a fine mesh are a
+/// few tens of edges across: enough for the residual to fall below a hundredth of an edge).
+pub const RELAX_ITERATIONS: usize = 400;
+
+/// The walls (sorted label pairs) of the triangles in `pairs`; at `level` ≥ 1, every wall
+/// of the cells (not the exterior) those walls separate, grown `level` times.
+fn tangled_walls(mesh: &TissueMesh, pairs: &[[u32; 2]], level: usize) -> Vec<[u32; 2]> {
+    let key = |[a, b]: [u32; 2]| if a < b { [a, b] } else { [b, a] };
+    let mut walls: Vec<[u32; 2]> = pairs
+        .iter()
+        .flatten()
+        .map(|&t| key(mesh.triangle_cells[t as usize]))
+        .collect();
+    walls.sort_unstable();
+    walls.dedup();
+    for _ in 0..level {
+        let mut cells: Vec<u32> = walls.iter().flatten().copied().collect();
+        cells.retain(|&c| c != mesh.exterior);
+        cells.sort_unstable();
+        cells.dedup();
+        walls.extend(
+            mesh.triangle_cells
+                .iter()
+                .filter(|p| p.iter().any(|c| cells.binary_search(c).is_ok()))
+                .map(|&p| key(p)),
+        );
+        walls.sort_unstable();
+        walls.dedup();
+    }
+    walls
+}
+
+/// The vertices the relaxation of `walls` moves: the vertices all of whose triangles
+/// belong to those walls (the vertices shared with other walls stay, so nothing outside
+/// the walls changes shape), corners only when `corners_move`.
+fn relaxed_vertices(
+    mesh: &TissueMesh,
+    topo: &Topology,
+    skeleton: &Skeleton,
+    walls: &[[u32; 2]],
+    corners_move: bool,
+) -> Vec<u32> {
+    let key = |[a, b]: [u32; 2]| if a < b { [a, b] } else { [b, a] };
+    let in_walls: Vec<bool> = mesh
+        .triangle_cells
+        .iter()
+        .map(|&p| walls.binary_search(&key(p)).is_ok())
+        .collect();
+    (0..mesh.vertices.len() as u32)
+        .filter(|&v| {
+            let tris = topo.vertex_triangles.row(v as usize);
+            (corners_move || skeleton.kind(v as usize) != VertexKind::Corner)
+                && !tris.is_empty()
+                && tris.iter().all(|&t| in_walls[t as usize])
+        })
+        .collect()
+}
+
+/// A relaxation of tangled walls: the new positions of the vertices it moves and the
+/// intersecting pairs the mesh would have with them.
+#[derive(Debug, Clone)]
+pub struct Relaxation {
+    /// (vertex, new position), by vertex.
+    pub moves: Vec<(u32, Vec3)>,
+    /// The intersecting pairs after the moves, sorted.
+    pub pairs: Vec<[u32; 2]>,
+}
+
+/// The relaxation of the tangled walls of `mesh` (see the module documentation) at
+/// `level` (0: the walls of the intersecting triangles `tolerated`, the mesh's current
+/// pairs; 1: every wall of their cells; …), with the corners inside those walls moving
+/// when `corners_move` (to their image corner when `corners`, sorted by vertex, has one,
+/// else along the mean of their junction-line neighbours). `None` when nothing would
+/// move or a triangle would lose its area. The mesh is left as it was.
+pub fn relaxation(
+    mesh: &mut TissueMesh,
+    tolerated: &[[u32; 2]],
+    corners: &[(u32, Vec3)],
+    level: usize,
+    corners_move: bool,
+    iterations: usize,
+) -> Option<Relaxation> {
+    if tolerated.is_empty() {
+        return None;
+    }
+    let topo = mesh.topology();
+    let skeleton = Skeleton::new(mesh, &topo, None);
+    let walls = tangled_walls(mesh, tolerated, level);
+    let moving = relaxed_vertices(mesh, &topo, &skeleton, &walls, corners_move);
+    if moving.is_empty() {
+        return None;
+    }
+    let before: Vec<Vec3> = moving.iter().map(|&v| mesh.vertices[v as usize]).collect();
+    let mut touched: Vec<u32> = moving
+        .iter()
+        .flat_map(|&v| topo.vertex_triangles.row(v as usize).iter().copied())
+        .collect();
+    touched.sort_unstable();
+    touched.dedup();
+    // Corners with an image position go there and stay.
+    let mut free = moving.clone();
+    free.retain(|&v| match corners.binary_search_by_key(&v, |c| c.0) {
+        Ok(i) => {
+            mesh.vertices[v as usize] = corners[i].1;
+            false
+        }
+        Err(_) => true,
+    });
+    for _ in 0..iterations {
+        let next: Vec<Vec3> = free
+            .iter()
+            .map(|&v| {
+                let v = v as usize;
+                let nbrs = match skeleton.kind(v) {
+                    VertexKind::Junction => skeleton.line_neighbors.row(v),
+                    VertexKind::Corner => skeleton.junction_neighbors.row(v),
+                    VertexKind::Wall => topo.vertex_neighbors.row(v),
+                };
+                let sum = nbrs
+                    .iter()
+                    .fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize]));
+                scale(sum, 1.0 / nbrs.len().max(1) as f64)
+            })
+            .collect();
+        for (&v, x) in free.iter().zip(next) {
+            mesh.vertices[v as usize] = x;
+        }
+    }
+    let result = (!flattened(mesh, &touched)).then(|| {
+        let mut pairs: Vec<[u32; 2]> = tolerated
+            .iter()
+            .filter(|p| p.iter().all(|t| touched.binary_search(t).is_err()))
+            .copied()
+            .collect();
+        pairs.extend(crossings_involving(mesh, &touched));
+        pairs.sort_unstable();
+        pairs.dedup();
+        Relaxation {
+            moves: moving
+                .iter()
+                .map(|&v| (v, mesh.vertices[v as usize]))
+                .collect(),
+            pairs,
+        }
+    });
+    for (&v, x) in moving.iter().zip(before) {
+        mesh.vertices[v as usize] = x;
+    }
+    result
+}
+
+/// Relaxes the tangled walls of `mesh` while that removes intersecting pairs: each round
+/// tries every level below `levels`, with the corners fixed and moving, and keeps the
+/// candidate that leaves the fewest pairs (the first of equals), if it leaves fewer than
+/// `tolerated` (the current pairs, sorted, updated). Returns the number of pairs removed.
+pub fn relax_tangled_walls(
+    mesh: &mut TissueMesh,
+    tolerated: &mut Vec<[u32; 2]>,
+    corners: &[(u32, Vec3)],
+    levels: usize,
+    iterations: usize,
+) -> usize {
+    let start = tolerated.len();
+    loop {
+        let mut best: Option<Relaxation> = None;
+        for level in 0..levels {
+            for corners_move in [false, true] {
+                let Some(r) = relaxation(mesh, tolerated, corners, level, corners_move, iterations)
+                else {
+                    continue;
+                };
+                if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
+                    best = Some(r);
+                }
+            }
+        }
+        let Some(best) = best else {
+            break;
+        };
+        for (v, x) in best.moves {
+            mesh.vertices[v as usize] = x;
+        }
+        *tolerated = best.pairs;
+        if tolerated.is_empty() {
+            break;
+        }
+    }
+    start - tolerated.len()
+}
+
+/// Whether one of `triangles` has (numerically) no area.
+fn flattened(mesh: &TissueMesh, triangles: &[u32]) -> bool {
+    triangles.iter().any(|&t| {
+        let [a, b, c] = mesh.triangles[t as usize].map(|v| mesh.vertices[v as usize]);
+        let (u, w) = (sub(b, a), sub(c, a));
+        let n = [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ];
+        let scale2 =
+            (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).max(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        n[0] * n[0] + n[1] * n[1] + n[2] * n[2] <= 1e-20 * scale2 * scale2
+    })
+}
+
+/// The vertices of the intersecting pairs' triangles, grown by `rings` rings.
+fn tangled_region(
+    mesh: &TissueMesh,
+    topo: &crate::mesh::Topology,
+    pairs: &[[u32; 2]],
+    rings: usize,
+) -> Vec<u32> {
+    let mut region: Vec<u32> = pairs
+        .iter()
+        .flatten()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .collect();
+    region.sort_unstable();
+    region.dedup();
+    for _ in 0..rings {
+        let grown: Vec<u32> = region
+            .iter()
+            .flat_map(|&v| topo.vertex_neighbors.row(v as usize).iter().copied())
+            .collect();
+        region.extend(grown);
+        region.sort_unstable();
+        region.dedup();
+    }
+    region
+}
+
+/// Local untangling: the vertices around intersecting pairs move towards the mean of their
+/// smoothing neighbours and their image target (wall or junction boundary of their labels,
+/// image corner position for corners); the region grows by a ring every other round. The
+/// triangles of the region may cross each other on the way (their pairs are tolerated while
+/// they rearrange), never a triangle outside it, so each round can only shrink the tangle's
+/// reach: the image boundaries the vertices are pulled to do not cross.
+pub fn untangle(
+    mesh: &mut TissueMesh,
+    tolerated: &mut Vec<[u32; 2]>,
+    targets: Option<&dyn AttachTargets>,
+    corners: &[(u32, Vec3)],
+    rounds: usize,
+    reach: f64,
+    progress: &Progress,
+) -> Result<UntangleReport> {
+    let start = Instant::now();
+    let mut report = UntangleReport {
+        crossings_before: tolerated.len(),
+        ..UntangleReport::default()
+    };
+    let topo = mesh.topology();
+    let skeleton = Skeleton::new(mesh, &topo, None);
+    let max = reach;
+    let mut step = 0.7;
+    let mut rings = 1;
+    for round in 0..rounds {
+        if tolerated.is_empty() {
+            break;
+        }
+        progress.report("stem untangle", round as f64 / rounds as f64)?;
+        let region = tangled_region(mesh, &topo, tolerated, rings);
+        let mut free = vec![false; mesh.triangles.len()];
+        for &v in &region {
+            for &t in topo.vertex_triangles.row(v as usize) {
+                free[t as usize] = true;
+            }
+        }
+        let mut proposed = mesh.vertices.clone();
+        for &v in &region {
+            let v = v as usize;
+            let x = mesh.vertices[v];
+            let nbrs: &[u32] = match skeleton.kind(v) {
+                VertexKind::Wall => topo.vertex_neighbors.row(v),
+                VertexKind::Junction => skeleton.line_neighbors.row(v),
+                VertexKind::Corner => {
+                    // To its image corner when it has one, else to the mean of its
+                    // neighbours: the corners of a coarse mesh are most of its vertices.
+                    match corners.binary_search_by_key(&(v as u32), |c| c.0) {
+                        Ok(i) => {
+                            proposed[v] = add(x, scale(sub(corners[i].1, x), step));
+                            continue;
+                        }
+                        Err(_) => topo.vertex_neighbors.row(v),
+                    }
+                }
+            };
+            if nbrs.is_empty() {
+                continue;
+            }
+            let mean = scale(
+                nbrs.iter()
+                    .fold([0.0; 3], |s, &j| add(s, mesh.vertices[j as usize])),
+                1.0 / nbrs.len() as f64,
+            );
+            let labels = topo.vertex_labels.row(v);
+            let target = targets.and_then(|t| match *labels {
+                [a, b] => t.wall([a, b], x, max),
+                [a, b, c] => t.junction([a, b, c], x, max),
+                _ => None,
+            });
+            let goal = match target {
+                Some(p) => scale(add(mean, p), 0.5),
+                None => mean,
+            };
+            proposed[v] = add(x, scale(sub(goal, x), step));
+        }
+        // The region may rearrange freely, but a round that leaves more intersecting
+        // pairs than it found is undone and tried again with every move guarded (which
+        // never adds a pair); then the next round takes a shorter step, a wider region.
+        let (before, pairs_before) = (mesh.vertices.clone(), tolerated.clone());
+        apply_moves_within(mesh, &topo.vertex_triangles, &proposed, tolerated, &free);
+        if tolerated.len() > pairs_before.len() {
+            mesh.vertices = before;
+            *tolerated = pairs_before.clone();
+            apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated);
+        }
+        if tolerated.len() >= pairs_before.len() {
+            step = if step < 0.1 { 0.7 } else { step * 0.5 };
+            rings += 1;
+        }
+        report.rounds += 1;
+    }
+    report.crossings_after = tolerated.len();
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
