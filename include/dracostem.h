@@ -3,7 +3,9 @@
  *
  * Conventions:
  * - Every fallible function returns a dracostem_status (DRACOSTEM_STATUS_OK = 0) and
- *   writes its results through trailing out-params, only on success.
+ *   writes its results through trailing out-params, only on success. One exception: a
+ *   function that copies into a caller buffer also writes the needed size to its size
+ *   out-param on DRACOSTEM_STATUS_BUFFER_TOO_SMALL (the buffer is left untouched).
  * - Each handle type has one constructor family and one _free function; _free(NULL) is a
  *   no-op. Freed, foreign or wrong-type handles are detected and give
  *   DRACOSTEM_STATUS_INVALID_HANDLE instead of being dereferenced.
@@ -88,7 +90,9 @@ enum dracostem_status
    */
   DRACOSTEM_STATUS_NO_CELLS = 10,
   /**
-   * A step was called before the step it depends on.
+   * Reserved: never returned by this version. Every step takes the values it depends on
+   * as handles (a complex needs a tissue, a mesh a tissue or a complex), so no call can
+   * come before the step it depends on; the value stays assigned and is not reused.
    */
   DRACOSTEM_STATUS_WRONG_ORDER = 11,
   /**
@@ -104,7 +108,8 @@ enum dracostem_status
    */
   DRACOSTEM_STATUS_BUFFER_TOO_SMALL = 14,
   /**
-   * The requested value is not available (feature not built, estimator not computed).
+   * The requested value was not computed: an image estimator of a quality computed
+   * without an image, or the STEM report of a mesh that STEM did not make.
    */
   DRACOSTEM_STATUS_NOT_AVAILABLE = 15,
   /**
@@ -787,7 +792,9 @@ dracostem_status dracostem_tissue_delaunay(const struct dracostem_tissue *tissue
  * sorted. Copied into the caller's buffer `triangles`, which holds `capacity` triangles
  * (3·`capacity` labels); `*count` receives the number of triangles. A NULL `triangles`
  * with capacity 0 is a size query; a smaller buffer gives `DRACOSTEM_STATUS_BUFFER_TOO_SMALL`
- * with `*count` set and the buffer untouched. Fewer than 3 cells in the layer:
+ * with `*count` set (the size-query exception to "out-params only on success") and the
+ * buffer untouched. `layer` other than 1 or 2: `DRACOSTEM_STATUS_INVALID_ARGUMENT` (the
+ * message names the value given); fewer than 3 cells in the layer:
  * `DRACOSTEM_STATUS_NO_CELLS`. `options` may be NULL and receives the error message.
  *
  * # Safety
@@ -1193,11 +1200,15 @@ dracostem_status dracostem_mesh_orient(struct dracostem_mesh *mesh);
 dracostem_status dracostem_mesh_check(const struct dracostem_mesh *mesh);
 
 /**
- * Borrowed view of the pairs of triangles that cross each other (no common vertex, an
- * edge of one properly through the other; exact test): `*pairs` receives 2·`*count`
- * triangle indices (each pair ascending, pairs sorted). 0 pairs means the walls do not
- * cross (the mesh is embedded, up to touching contacts), which FEM meshers such as TetGen
- * require. Computed on first use; valid until the mesh is modified or freed.
+ * Borrowed view of the pairs of triangles whose interiors intersect (exact test): with no
+ * common vertex, an edge of one through the other or a coplanar overlap; with one common
+ * vertex, the opposite edge of one through the other or a coplanar overlap (a fold); with
+ * a common edge, the two folded flat onto each other. `*pairs` receives 2·`*count`
+ * triangle indices (each pair ascending, pairs sorted). Touching without crossing (a
+ * vertex or an edge lying on the other triangle, the rest on one side) is not counted, so
+ * 0 pairs means the wall interiors are disjoint: embedded up to such touching contacts,
+ * which FEM meshers such as TetGen may still report. Computed on first use; valid until
+ * the mesh is modified or freed.
  *
  * # Safety
  * `mesh` must be a live mesh handle; `pairs` and `count` writable.
@@ -1446,9 +1457,12 @@ const char *dracostem_options_last_error(const struct dracostem_options *options
 
 /**
  * Computes the quality estimators of `mesh`. With a `tissue` (or an `image`, which is
- * then analysed), all twelve are computed against the image (its background must be the
- * mesh exterior label); with both NULL only the seven image-free ones are. `options` may
- * be NULL and receives the error message. `*out` is written only on success.
+ * then analysed with the analysis settings of `options`: `margin_voxels`, `components`),
+ * all twelve are computed against the image (its background must be the mesh exterior
+ * label); with both NULL only the seven image-free ones are. Both may be given only when
+ * `image` is the image `tissue` was made from (else `DRACOSTEM_STATUS_INVALID_ARGUMENT`):
+ * the tissue's analysis is then used. `options` may be NULL and receives the error
+ * message. `*out` is written only on success.
  *
  * # Safety
  * `mesh` must be live; `image`, `tissue`, `options` NULL or live; `out` writable.

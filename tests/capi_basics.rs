@@ -87,6 +87,8 @@ fn every_status_has_a_distinct_description() {
         .collect();
     assert_eq!(texts.len(), codes.len());
     assert_eq!(text(dracostem_status_str(0)), "success");
+    // WRONG_ORDER is reserved: every step takes what it depends on as a handle.
+    assert!(text(dracostem_status_str(11)).contains("not returned"));
     assert_eq!(text(dracostem_status_str(-5)), "unknown status");
     assert_eq!(text(dracostem_status_str(7000)), "unknown status");
     assert_eq!(dracostem_status::Panic as i32, 99);

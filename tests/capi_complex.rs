@@ -631,38 +631,27 @@ fn layer_triangles_are_copied_with_a_size_query() {
             ),
             dracostem_status::InvalidArgument
         );
+        // A layer beyond 255 is named as given, not as a truncated byte.
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                257,
+                ptr::null(),
+                ptr::null_mut(),
+                0,
+                &mut count
+            ),
+            dracostem_status::InvalidArgument
+        );
+        let message = CStr::from_ptr(dracostem_tissue_last_error(tissue)).to_string_lossy();
+        assert!(message.contains("got 257"), "{message}");
         dracostem_tissue_free(tissue);
     }
 }
 
+/// (That every key has an effect is `tests/capi_option_effects.rs`.)
 #[test]
-fn pipeline_parameters_reach_the_steps_through_option_keys() {
-    let volume = small_dome();
-    let tissue = tissue_of(&volume);
-    let mesh_with = |pairs: &[(&str, &str)]| {
-        let opts = options(pairs);
-        let mut mesh = ptr::null_mut();
-        unsafe {
-            assert_eq!(
-                dracostem_tissue_mesh(tissue, opts, None, ptr::null_mut(), &mut mesh),
-                dracostem_status::Ok
-            );
-            let arrays = mesh_arrays(mesh);
-            dracostem_mesh_free(mesh);
-            dracostem_options_free(opts);
-            arrays
-        }
-    };
-    let reference = mesh_with(&[("method", "voronoi")]);
-    assert_eq!(
-        reference,
-        mesh_with(&[("method", "voronoi"), ("delaunay_z_scale", "1")])
-    );
-    // Without the corner constraint the dual vertices stay at their computed positions.
-    let free = mesh_with(&[("method", "voronoi"), ("corner_constraint", "false")]);
-    assert_eq!(free.1.len(), reference.1.len(), "same triangles");
-    assert_ne!(free.0, reference.0, "other vertex positions");
-    // Malformed values are refused and leave the options as they were.
+fn malformed_pipeline_option_values_are_refused() {
     let opts = options(&[]);
     unsafe {
         for (key, value) in [
@@ -679,6 +668,5 @@ fn pipeline_parameters_reach_the_steps_through_option_keys() {
             );
         }
         dracostem_options_free(opts);
-        dracostem_tissue_free(tissue);
     }
 }

@@ -632,3 +632,41 @@ fn interpenetrating_cells_have_crossing_pairs_and_separate_ones_none() {
     }
     assert_eq!(count, 7);
 }
+
+/// A mesh of triangle (0,0,0), (2,0,0), (0,2,0) (vertices 0–2, cells 2|1) and triangle
+/// `second` (cells 3|1) over those and the vertices `extra` (numbered from 3).
+fn triangle_and(second: [u32; 3], extra: &[[f64; 3]]) -> TissueMesh {
+    let mut vertices = vec![[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]];
+    vertices.extend_from_slice(extra);
+    TissueMesh {
+        vertices,
+        triangles: vec![[0, 1, 2], second],
+        triangle_cells: vec![[2, 1], [3, 1]],
+        exterior: 1,
+    }
+}
+
+#[test]
+fn crossing_pairs_count_coplanar_overlaps_and_folds_at_shared_vertices_not_touching() {
+    // No common vertex, coplanar, interiors overlapping.
+    let overlap = triangle_and(
+        [3, 4, 5],
+        &[[0.5, 0.5, 0.0], [2.5, 0.5, 0.0], [0.5, 2.5, 0.0]],
+    );
+    assert_eq!(crossing_pairs(&overlap), vec![[0, 1]]);
+    // One common vertex (0), the opposite edge through (1, 0.5, 0) inside the first.
+    let through = triangle_and([0, 3, 4], &[[1.0, 0.5, -1.0], [1.0, 0.5, 1.0]]);
+    assert_eq!(crossing_pairs(&through), vec![[0, 1]]);
+    // A common edge (0–1), folded flat onto the first.
+    let folded = triangle_and([0, 1, 3], &[[1.0, 0.5, 0.0]]);
+    assert_eq!(crossing_pairs(&folded), vec![[0, 1]]);
+    // The same common edge, the apex above the plane: a proper dihedral, not counted.
+    let hinge = triangle_and([0, 1, 3], &[[1.0, 0.5, 1.0]]);
+    assert!(crossing_pairs(&hinge).is_empty());
+    // A vertex touching the first's interior, the rest above it: touching, not counted.
+    let touching = triangle_and(
+        [3, 4, 5],
+        &[[0.5, 0.5, 0.0], [3.0, 3.0, 1.0], [3.0, -3.0, 1.0]],
+    );
+    assert!(crossing_pairs(&touching).is_empty());
+}

@@ -223,7 +223,9 @@ pub unsafe extern "C" fn dracostem_tissue_delaunay(
 /// sorted. Copied into the caller's buffer `triangles`, which holds `capacity` triangles
 /// (3·`capacity` labels); `*count` receives the number of triangles. A NULL `triangles`
 /// with capacity 0 is a size query; a smaller buffer gives `DRACOSTEM_STATUS_BUFFER_TOO_SMALL`
-/// with `*count` set and the buffer untouched. Fewer than 3 cells in the layer:
+/// with `*count` set (the size-query exception to "out-params only on success") and the
+/// buffer untouched. `layer` other than 1 or 2: `DRACOSTEM_STATUS_INVALID_ARGUMENT` (the
+/// message names the value given); fewer than 3 cells in the layer:
 /// `DRACOSTEM_STATUS_NO_CELLS`. `options` may be NULL and receives the error message.
 ///
 /// # Safety
@@ -243,7 +245,14 @@ pub unsafe extern "C" fn dracostem_tissue_layer_triangles(
         let values =
             options::values_or_default(sinks.optional(ffi::optional_handle(options, "options")?));
         let count = ffi::Out::new(count, "count")?;
-        let layer = u8::try_from(layer).unwrap_or(u8::MAX);
+        let layer = match layer {
+            1 | 2 => layer as u8,
+            _ => {
+                return Err(Failure::invalid(format!(
+                    "layer must be 1 or 2, got {layer}"
+                )));
+            }
+        };
         let draco = values.draco_options();
         let input = t.input();
         let complex = layer_triangle_complex_from(input.cells, input.walls, layer, &draco.layers)?;

@@ -583,11 +583,15 @@ fn optional_view<T>(ptr: *mut *const T, data: &[T]) {
     ffi::write_optional(ptr, data.as_ptr());
 }
 
-/// Borrowed view of the pairs of triangles that cross each other (no common vertex, an
-/// edge of one properly through the other; exact test): `*pairs` receives 2·`*count`
-/// triangle indices (each pair ascending, pairs sorted). 0 pairs means the walls do not
-/// cross (the mesh is embedded, up to touching contacts), which FEM meshers such as TetGen
-/// require. Computed on first use; valid until the mesh is modified or freed.
+/// Borrowed view of the pairs of triangles whose interiors intersect (exact test): with no
+/// common vertex, an edge of one through the other or a coplanar overlap; with one common
+/// vertex, the opposite edge of one through the other or a coplanar overlap (a fold); with
+/// a common edge, the two folded flat onto each other. `*pairs` receives 2·`*count`
+/// triangle indices (each pair ascending, pairs sorted). Touching without crossing (a
+/// vertex or an edge lying on the other triangle, the rest on one side) is not counted, so
+/// 0 pairs means the wall interiors are disjoint: embedded up to such touching contacts,
+/// which FEM meshers such as TetGen may still report. Computed on first use; valid until
+/// the mesh is modified or freed.
 ///
 /// # Safety
 /// `mesh` must be a live mesh handle; `pairs` and `count` writable.

@@ -3,7 +3,10 @@
 //!
 //! Conventions (also in the header):
 //! - every fallible function returns a `dracostem_status` (0 = OK) and writes its results
-//!   through trailing out-params, only on success;
+//!   through trailing out-params, only on success; one exception: the functions that copy
+//!   into a caller buffer also write the needed size to their size out-param on
+//!   `DRACOSTEM_STATUS_BUFFER_TOO_SMALL` (that is what the size is for), the buffer
+//!   untouched;
 //! - each handle type has one constructor family and one `_free`, which accepts NULL;
 //!   freed, foreign or wrong-type handles are detected and give
 //!   `DRACOSTEM_STATUS_INVALID_HANDLE` (a registry of live addresses: a freed pointer

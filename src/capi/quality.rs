@@ -4,15 +4,16 @@
 use super::ffi::{self, Failure, HandleType};
 use super::image::dracostem_image;
 use super::mesh::dracostem_mesh;
-use super::options::dracostem_options;
+use super::options::{self, dracostem_options};
 use super::status::dracostem_status;
 use super::tissue::dracostem_tissue;
-use crate::analysis::{AnalysisOptions, analyze};
+use crate::analysis::analyze;
 use crate::progress::Progress;
 use crate::quality::{
     Estimator, ImageReference, Quality, QualityOptions, compute_intrinsic, compute_with_reference,
 };
 use std::ffi::c_char;
+use std::sync::Arc;
 
 /// The quality measures of one mesh. Created by `dracostem_quality_compute`, freed by
 /// `dracostem_quality_free`. Independent of the handles it was computed from.
@@ -88,9 +89,12 @@ pub struct dracostem_quality_summary {
 }
 
 /// Computes the quality estimators of `mesh`. With a `tissue` (or an `image`, which is
-/// then analysed), all twelve are computed against the image (its background must be the
-/// mesh exterior label); with both NULL only the seven image-free ones are. `options` may
-/// be NULL and receives the error message. `*out` is written only on success.
+/// then analysed with the analysis settings of `options`: `margin_voxels`, `components`),
+/// all twelve are computed against the image (its background must be the mesh exterior
+/// label); with both NULL only the seven image-free ones are. Both may be given only when
+/// `image` is the image `tissue` was made from (else `DRACOSTEM_STATUS_INVALID_ARGUMENT`):
+/// the tissue's analysis is then used. `options` may be NULL and receives the error
+/// message. `*out` is written only on success.
 ///
 /// # Safety
 /// `mesh` must be live; `image`, `tissue`, `options` NULL or live; `out` writable.
@@ -106,10 +110,17 @@ pub unsafe extern "C" fn dracostem_quality_compute(
         let mesh = sinks.subject(ffi::handle_ref(mesh, "mesh")?);
         let image = sinks.optional(ffi::optional_handle(image, "image")?);
         let tissue = sinks.optional(ffi::optional_handle(tissue, "tissue")?);
-        sinks.optional(ffi::optional_handle(options, "options")?);
+        let values =
+            options::values_or_default(sinks.optional(ffi::optional_handle(options, "options")?));
         let out = ffi::Out::new(out, "out")?;
         let q_options = QualityOptions::default();
         let quality = match (tissue, image) {
+            (Some(t), Some(i)) if !Arc::ptr_eq(&t.volume, &i.volume) => {
+                return Err(Failure::invalid(
+                    "arguments `image` and `tissue`: the tissue was not made from this image \
+                     (pass one of them)",
+                ));
+            }
             (Some(t), _) => {
                 let reference = ImageReference {
                     cells: &t.adjacency.cells,
@@ -118,7 +129,7 @@ pub unsafe extern "C" fn dracostem_quality_compute(
                 compute_with_reference(&mesh.mesh, &t.volume, reference, &q_options)?
             }
             (None, Some(i)) => {
-                let adjacency = analyze(&i.volume, &AnalysisOptions::default(), &Progress::none())?;
+                let adjacency = analyze(&i.volume, &values.analysis, &Progress::none())?;
                 let reference = ImageReference {
                     cells: &adjacency.cells,
                     corners: &adjacency.corners,

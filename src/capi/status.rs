@@ -33,7 +33,9 @@ pub enum dracostem_status {
     TooLarge = 9,
     /// The image holds no cell, or too few cells for the step asked.
     NoCells = 10,
-    /// A step was called before the step it depends on.
+    /// Reserved: never returned by this version. Every step takes the values it depends on
+    /// as handles (a complex needs a tissue, a mesh a tissue or a complex), so no call can
+    /// come before the step it depends on; the value stays assigned and is not reused.
     WrongOrder = 11,
     /// The progress callback asked to stop.
     Cancelled = 12,
@@ -41,7 +43,8 @@ pub enum dracostem_status {
     Algorithm = 13,
     /// The caller's buffer is too small; the needed size was written to the size out-param.
     BufferTooSmall = 14,
-    /// The requested value is not available (feature not built, estimator not computed).
+    /// The requested value was not computed: an image estimator of a quality computed
+    /// without an image, or the STEM report of a mesh that STEM did not make.
     NotAvailable = 15,
     /// An internal error (a caught Rust panic). The handles involved may be inconsistent.
     Panic = 99,
@@ -103,7 +106,7 @@ impl dracostem_status {
             dracostem_status::UnsupportedSampleType => c"unsupported sample type",
             dracostem_status::TooLarge => c"too large (overflow or over the memory limit)",
             dracostem_status::NoCells => c"no cells (or too few for this step)",
-            dracostem_status::WrongOrder => c"step called before the step it depends on",
+            dracostem_status::WrongOrder => c"reserved (not returned by this version)",
             dracostem_status::Cancelled => c"cancelled by the progress callback",
             dracostem_status::Algorithm => c"the algorithm could not produce a valid result",
             dracostem_status::BufferTooSmall => c"caller buffer too small",
