@@ -1,5 +1,6 @@
 //! Every raw-pointer operation of the C API lives here: creating, checking and freeing
-//! handles, reading C strings and caller arrays, writing out-params, and the panic boundary.
+//! handles, reading C strings and caller arrays, writing out-params, calling the caller's
+//! progress callback, and the panic boundary.
 //!
 //! Handle safety: each handle is a heap [`Handle`] whose first field is a per-type tag, and
 //! every live handle's address is kept in a registry together with that tag. A pointer is
@@ -11,7 +12,7 @@
 use super::status::dracostem_status;
 use crate::Error;
 use std::collections::BTreeMap;
-use std::ffi::{CStr, CString, c_char};
+use std::ffi::{CStr, CString, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Mutex, MutexGuard};
 
@@ -380,6 +381,23 @@ pub(crate) fn copy_to_caller<T: Copy>(
     // SAFETY: `buffer` has room for `capacity >= data.len()` elements, as documented.
     unsafe { std::ptr::copy_nonoverlapping(data.as_ptr(), buffer, data.len()) };
     Ok(())
+}
+
+/// The C progress callback type without its NULL case (see `dracostem_progress_fn`).
+pub(crate) type ProgressCallback =
+    unsafe extern "C" fn(step: *const c_char, fraction: f64, userdata: *mut c_void) -> i32;
+
+/// Calls the caller's progress `callback` with `step`, `fraction` and `userdata`; `true`
+/// when it returns non-zero (continue). The caller serializes the calls.
+pub(crate) fn call_progress(
+    callback: ProgressCallback,
+    step: &CStr,
+    fraction: f64,
+    userdata: *mut c_void,
+) -> bool {
+    // SAFETY: the caller registered a valid function (its documented obligation); `step`
+    // is NUL-terminated and outlives the call; `userdata` is passed back untouched.
+    unsafe { callback(step.as_ptr(), fraction, userdata) != 0 }
 }
 
 /// The last-error message of handle `ptr`, or a static message when `ptr` is not a live

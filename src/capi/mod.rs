@@ -1,5 +1,7 @@
 //! The C API: opaque handles, status codes, exported functions. Thin: no algorithm lives
-//! here. The only module allowed `unsafe`; every raw-pointer cast is in [`ffi`].
+//! here. The only module allowed `unsafe`, and within it every `unsafe` block (raw-pointer
+//! casts, reads and writes, the call of the caller's progress callback) is in [`ffi`]; the
+//! exported functions are `unsafe extern "C"` only to state their callers' obligations.
 //!
 //! Conventions (also in the header):
 //! - every fallible function returns a `dracostem_status` (0 = OK) and writes its results

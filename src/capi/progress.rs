@@ -1,4 +1,5 @@
-//! The C progress/cancel callback, adapted to [`crate::progress::Progress`].
+//! The C progress/cancel callback, adapted to [`crate::progress::Progress`]. The call
+//! itself (the raw function pointer) is [`super::ffi::call_progress`].
 
 use std::ffi::{c_char, c_void};
 use std::sync::Mutex;
@@ -33,7 +34,7 @@ impl CProgress {
         };
         let userdata = self.userdata.lock().unwrap_or_else(|p| p.into_inner());
         let step = super::ffi::to_cstring(step);
-        // SAFETY: the caller registered a valid function; calls are serialized by the lock.
-        unsafe { callback(step.as_ptr(), fraction, *userdata as *mut c_void) != 0 }
+        // The lock held across the call serializes the calls, as documented.
+        super::ffi::call_progress(callback, &step, fraction, *userdata as *mut c_void)
     }
 }
