@@ -58,15 +58,48 @@ fn checked_in_header_matches_the_sources() {
     }
 }
 
+/// The value of `#define NAME value` in `header`.
+fn define<'a>(header: &'a str, name: &str) -> &'a str {
+    let prefix = format!("#define {name} ");
+    header
+        .lines()
+        .find_map(|l| l.strip_prefix(prefix.as_str()))
+        .unwrap_or_else(|| panic!("no #define {name}"))
+}
+
+/// The checked-in header's version macros against the `version = "..."` line of
+/// Cargo.toml (read as text, not through the build's environment) and the library's
+/// `dracostem_version()`.
 #[test]
-fn header_version_macros_match_cargo_toml() {
-    let header = generate();
-    let version = env!("CARGO_PKG_VERSION");
-    assert!(header.contains(&format!("#define DRACOSTEM_VERSION_STRING \"{version}\"")));
-    let parts: Vec<u32> = version.split('.').map(|p| p.parse().unwrap()).collect();
-    let number = parts[0] * 10000 + parts[1] * 100 + parts[2];
-    assert!(header.contains(&format!("#define DRACOSTEM_VERSION_NUMBER {number}")));
-    assert!(header.contains(&format!("#define DRACOSTEM_VERSION_MINOR {}", parts[1])));
+fn header_version_macros_match_cargo_toml_and_the_library() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+    let version = manifest
+        .lines()
+        .find_map(|l| l.strip_prefix("version = \""))
+        .and_then(|rest| rest.strip_suffix('"'))
+        .expect("a version line in Cargo.toml");
+    let header = std::fs::read_to_string(dir.join("include/dracostem.h")).unwrap();
+    assert_eq!(
+        define(&header, "DRACOSTEM_VERSION_STRING"),
+        format!("\"{version}\"")
+    );
+    let parts: Vec<&str> = version.split('.').collect();
+    assert_eq!(parts.len(), 3, "{version}");
+    for (name, part) in ["MAJOR", "MINOR", "PATCH"].iter().zip(&parts) {
+        assert_eq!(define(&header, &format!("DRACOSTEM_VERSION_{name}")), *part);
+    }
+    let n: Vec<u32> = parts.iter().map(|p| p.parse().unwrap()).collect();
+    let number = n[0] * 10000 + n[1] * 100 + n[2];
+    assert_eq!(
+        define(&header, "DRACOSTEM_VERSION_NUMBER"),
+        number.to_string()
+    );
+    // SAFETY: a static NUL-terminated string.
+    let library =
+        unsafe { std::ffi::CStr::from_ptr(dracostem::capi::version::dracostem_version()) };
+    assert_eq!(library.to_str().unwrap(), version);
+    assert_eq!(dracostem::capi::version::dracostem_version_number(), number);
 }
 
 #[test]
