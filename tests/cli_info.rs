@@ -2,7 +2,7 @@
 
 mod cli_common;
 
-use cli_common::{data_dir, parse, run_ok, temp_dir};
+use cli_common::{cube_grid_files, data_dir, parse, run_ok, temp_dir};
 
 #[test]
 fn synth_then_info_json_agree() {
@@ -48,7 +48,7 @@ fn synth_then_info_json_agree() {
     assert!(!corners.is_empty());
     assert!(corners.iter().all(|c| c.u64s().len() == 4));
     let seconds = json.get("seconds");
-    assert!(seconds.get("load").num() >= 0.0 && seconds.get("analysis").num() >= 0.0);
+    assert!(seconds.has("load") && seconds.has("analysis"));
 
     let lines: Vec<String> = std::fs::read_to_string(&xyz)
         .unwrap()
@@ -58,6 +58,19 @@ fn synth_then_info_json_agree() {
         .collect();
     assert_eq!(lines.len() as u64, cells);
     assert!(lines.iter().all(|l| l.split_whitespace().count() == 3));
+}
+
+#[test]
+fn info_json_of_the_cube_grid_counts_its_pairs() {
+    let dir = temp_dir("info-cubes");
+    let (_, tif) = cube_grid_files(&dir);
+    let json = parse(&run_ok(&["info", tif.to_str().unwrap(), "--json"]));
+    assert_eq!(json.get("shape").u64s(), vec![19, 19, 19]);
+    assert_eq!(json.get("cells").num(), 27.0);
+    // 3×3×3 cubes: 2·3·3 face-adjacent pairs across each of the 3 axes; every cube but
+    // the centre one touches the exterior.
+    assert_eq!(json.get("cell_pairs").arr().len(), 54);
+    assert_eq!(json.get("adjacent_pairs").arr().len(), 54 + 26);
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! `dracostem mesh --demo` and `dracostem quality` on the result: counts, a mesh file that
-//! reads back, and quality scores in [0, 1].
+//! reads back, and a quality object whose counts are the mesh's and whose mean and min are
+//! those of its ten scores (the scores themselves are checked against known figures in
+//! `cli_quality.rs`, on the cube grid).
 
 mod cli_common;
 
-use cli_common::{SCORE_KEYS, parse, run, run_ok, temp_dir};
+use cli_common::{SCORE_KEYS, check_mean_and_min, parse, run, run_ok, temp_dir};
 
 #[test]
 fn mesh_demo_json_file_and_quality() {
@@ -35,7 +37,7 @@ fn mesh_demo_json_file_and_quality() {
         "triangulate",
         "write",
     ] {
-        assert!(json.get("seconds").get(step).num() >= 0.0, "{step}");
+        assert!(json.get("seconds").has(step), "{step}");
     }
     let mesh = dracostem::io::ply::read_ply(&ply).unwrap();
     assert_eq!(mesh.triangles.len(), triangles);
@@ -54,12 +56,11 @@ fn mesh_demo_json_file_and_quality() {
         "--json",
     ]));
     for key in SCORE_KEYS {
-        let v = q.get(key).num();
-        assert!((0.0..=1.0).contains(&v), "{key} = {v}");
+        assert!(q.has(key), "{key}");
     }
     assert_eq!(q.get("triangles").num() as usize, triangles);
     assert_eq!(q.get("cells").num() as usize, cells);
-    assert!(q.get("min").num() <= q.get("mean").num());
+    check_mean_and_min(&q);
 }
 
 #[test]

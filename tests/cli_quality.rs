@@ -1,14 +1,24 @@
-//! `dracostem quality MESH [MESH...] IMAGE` on meshes written by `dracostem mesh --demo`:
-//! JSON objects (one mesh) and arrays (several), scores in [0, 1], the table and the
-//! report files with one spider polygon per mesh; `mesh --triangulation star|cdt`.
+//! `dracostem quality MESH [MESH...] IMAGE`: the known scores of the cube-grid tissue's
+//! exact mesh; on meshes written by `dracostem mesh --demo`, JSON objects (one mesh) and
+//! arrays (several) whose counts are the meshes', DRACO's measured adjacency gain over
+//! Voronoi, the table and the report files with one spider polygon per mesh;
+//! `mesh --triangulation star|cdt`.
 
 mod cli_common;
 
-use cli_common::{Json, SCORE_KEYS, parse, run, run_ok, temp_dir};
+use cli_common::{
+    Json, SCORE_KEYS, check_mean_and_min, cube_grid_files, cube_grid_scores, parse, run, run_ok,
+    temp_dir,
+};
 use std::path::{Path, PathBuf};
 
 /// The keys every quality object has besides the scores and "mesh".
 const COUNT_KEYS: [&str; 3] = ["triangles", "cells", "seconds"];
+
+/// The least cell 2-adjacency gain of DRACO-Star over Voronoi-Star on the demo tissue
+/// (seed 1): measured 0.054 (0.926 → 0.980) when this check was written. A DRACO step that
+/// does not optimize (the Voronoi complex dualized again) gains 0.
+const DRACO_ADJACENCY_GAIN: f64 = 0.04;
 
 /// Writes the demo image and its Voronoi-Star and DRACO-Star meshes into `dir`; returns
 /// (image, voronoi mesh, draco mesh, their `mesh --json` summaries).
@@ -38,18 +48,36 @@ fn demo_files(dir: &Path) -> (PathBuf, PathBuf, PathBuf, Json, Json) {
     (image, v, d, voronoi, draco)
 }
 
+/// Every key present, the counts those of the mesh, mean and min those of the ten scores.
 fn check_scores(q: &Json, summary: &Json) {
     for key in SCORE_KEYS.iter().chain(&COUNT_KEYS) {
         assert!(q.has(key), "missing {key}");
     }
-    for key in SCORE_KEYS {
-        let v = q.get(key).num();
-        assert!((0.0..=1.0).contains(&v), "{key} = {v}");
-    }
-    assert!(q.get("min").num() <= q.get("mean").num());
-    assert!(q.get("seconds").num() >= 0.0);
+    check_mean_and_min(q);
     assert_eq!(q.get("triangles").num(), summary.get("triangles").num());
     assert_eq!(q.get("cells").num(), summary.get("cells").num());
+}
+
+#[test]
+fn quality_of_the_cube_grid_gives_its_known_scores() {
+    let dir = temp_dir("quality-cubes");
+    let (ply, tif) = cube_grid_files(&dir);
+    let q = parse(&run_ok(&[
+        "quality",
+        ply.to_str().unwrap(),
+        tif.to_str().unwrap(),
+        "--json",
+    ]));
+    for (key, expected) in cube_grid_scores() {
+        let v = q.get(key).num();
+        assert!(
+            (v - expected).abs() < 1e-9,
+            "{key} = {v}, expected {expected}"
+        );
+    }
+    check_mean_and_min(&q);
+    assert_eq!(q.get("triangles").num(), 432.0);
+    assert_eq!(q.get("cells").num(), 27.0);
 }
 
 #[test]
@@ -80,7 +108,11 @@ fn quality_of_two_meshes_json_table_and_report() {
     check_scores(&items[1], &d_summary);
     // The DRACO mesh is optimized against the image adjacencies.
     let adjacency = |q: &Json| q.get("cell_2_adjacency").num();
-    assert!(adjacency(&items[1]) >= adjacency(&items[0]));
+    let gain = adjacency(&items[1]) - adjacency(&items[0]);
+    assert!(
+        gain >= DRACO_ADJACENCY_GAIN,
+        "DRACO gains {gain} over Voronoi"
+    );
 
     // The report: the same JSON, a table with both columns, a spider plot with one
     // filled polygon per mesh (besides the 5 grid rings and the target ring).

@@ -60,6 +60,54 @@ pub fn data_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")))
 }
 
+/// The cube-grid tissue of the quality known-answer tests (`src/quality/tests.rs`): 3×3×3
+/// cubes of 2 µm (labels 2–28, exterior 1) whose walls sit at 1.75 + 2i µm between the
+/// centres of 0.5 µm voxels, in a 19³ image. Writes its exact block mesh (`cubes.ply`) and
+/// its image (`cubes.tif`) into `dir` and returns their paths.
+pub fn cube_grid_files(dir: &std::path::Path) -> (PathBuf, PathBuf) {
+    use dracostem::quality::blocks::{Blocks, block_image, block_mesh};
+    let blocks = Blocks::grid([3, 3, 3], 1.75, 2.0);
+    let (ply, tif) = (dir.join("cubes.ply"), dir.join("cubes.tif"));
+    dracostem::io::write(&block_mesh(&blocks), &ply, dracostem::io::Format::Ply).unwrap();
+    dracostem::image::tiff::write_tiff(&block_image(&blocks, [19, 19, 19], 0.5), &tif).unwrap();
+    (ply, tif)
+}
+
+/// The known scores of the cube grid's exact mesh against its image (derived in
+/// `src/quality/tests.rs`, `cube_grid_*_match_the_analytic_values`): convex cells, every
+/// corner a clique, 90° surface angles penalised 1 − e^{−(10/20)²}, equal right isosceles
+/// triangles, 108 face centres of valence 4 among 116 target-6 vertices, 24 triangles per
+/// cell, the walls exactly on the image's voxel faces (exact voxel overlap and volumes).
+/// The three corner-based scores (vertex distance, cell 2- and 4-adjacency) are left out:
+/// they depend on which 2×2×2 voxel cubes the image analysis reports as corners, which the
+/// exact mesh's corners need not match (vertex distance 0.26 measured here: image corners
+/// about 1.7 µm from the nearest mesh corner on average, as if at the inner lattice points).
+pub fn cube_grid_scores() -> Vec<(&'static str, f64)> {
+    let sines = 1.0 + 2f64.sqrt();
+    let eccentricity = 1.0 - 2.0 * (1.0 - 2.0 * sines / (3.0 * 3f64.sqrt()));
+    vec![
+        ("cell_convexity", 1.0),
+        ("epidermis_cell_angle", (-0.25f64).exp()),
+        ("cell_cliques", 0.0),
+        ("image_accuracy", 1.0),
+        ("triangle_area_deviation", 1.0),
+        ("triangle_eccentricity", eccentricity),
+        ("vertex_valence", 1.0 - (108.0 * 2.0 / 116.0) / 6.0),
+        ("mesh_complexity", 1.0),
+        ("cell_volume_error", 1.0),
+    ]
+}
+
+/// Checks the "mean" and "min" of a quality object against the ten paper estimators
+/// (the first ten of [`SCORE_KEYS`]) recomputed here.
+pub fn check_mean_and_min(q: &Json) {
+    let ten: Vec<f64> = SCORE_KEYS[..10].iter().map(|k| q.get(k).num()).collect();
+    let mean = ten.iter().sum::<f64>() / 10.0;
+    let min = ten.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!((q.get("mean").num() - mean).abs() < 1e-9, "mean of {ten:?}");
+    assert_eq!(q.get("min").num(), min, "min of {ten:?}");
+}
+
 /// A parsed JSON value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Json {
