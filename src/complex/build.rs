@@ -126,7 +126,7 @@ pub fn cell_complex(
             });
             row.push(e);
         }
-        face_rows.push_row(&row);
+        face_rows.push_row(row.iter().copied());
     }
     let edge_rows = Csr::from_rows(edges.iter().copied());
     let cell_rows = Csr::from_rows(cells.iter());

@@ -13,70 +13,7 @@
 use crate::mesh::TissueMesh;
 use rayon::slice::ParallelSliceMut;
 
-/// Compressed rows: row `i` is `values[offsets[i]..offsets[i + 1]]`.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Csr {
-    /// Row starts, `len() + 1` entries, the last one equal to `values.len()`.
-    pub offsets: Vec<u32>,
-    /// Concatenated rows.
-    pub values: Vec<u32>,
-}
-
-impl Csr {
-    /// Number of rows.
-    pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
-    /// Whether there is no row.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// Row `i`.
-    pub fn row(&self, i: usize) -> &[u32] {
-        &self.values[self.offsets[i] as usize..self.offsets[i + 1] as usize]
-    }
-
-    /// Iterates over the rows in order.
-    pub fn rows(&self) -> impl Iterator<Item = &[u32]> + '_ {
-        (0..self.len()).map(|i| self.row(i))
-    }
-
-    /// Builds `rows` rows from `(row, value)` pairs by counting sort; within a row the
-    /// values keep the order in which `pairs` yields them.
-    pub fn from_pairs(rows: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> Csr {
-        let mut offsets = vec![0u32; rows + 1];
-        for (r, _) in pairs.clone() {
-            offsets[r as usize + 1] += 1;
-        }
-        for i in 0..rows {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut fill = offsets.clone();
-        let mut values = vec![0u32; offsets[rows] as usize];
-        for (r, v) in pairs {
-            values[fill[r as usize] as usize] = v;
-            fill[r as usize] += 1;
-        }
-        Csr { offsets, values }
-    }
-
-    /// An empty builder to fill row by row with [`Csr::push_row`].
-    fn with_capacity(rows: usize, values: usize) -> Csr {
-        let mut offsets = Vec::with_capacity(rows + 1);
-        offsets.push(0);
-        Csr {
-            offsets,
-            values: Vec::with_capacity(values),
-        }
-    }
-
-    fn push_row(&mut self, row: impl IntoIterator<Item = u32>) {
-        self.values.extend(row);
-        self.offsets.push(self.values.len() as u32);
-    }
-}
+pub use crate::complex::Csr;
 
 /// A mesh corner: a vertex and one of the label 4-tuples it stands for (reference §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
