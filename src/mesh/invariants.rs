@@ -15,8 +15,10 @@
 //! - Duplicate vertices: two vertices with bit-identical positions; duplicate triangles: two
 //!   triangles on the same three vertices (a wall listed twice).
 
+use crate::complex::Csr;
 use crate::geometry::vec::{dot, norm, sub, triangle_cross};
 use crate::mesh::TissueMesh;
+use crate::mesh::properties::signed_cell_volume;
 use crate::{Error, ErrorKind, Result};
 use rayon::slice::ParallelSliceMut;
 
@@ -226,8 +228,8 @@ pub fn non_manifold_cells(mesh: &TissueMesh) -> Vec<u32> {
     cells
 }
 
-/// Signed volume enclosed by each cell (labels sorted ascending), by the divergence theorem
-/// over its outward-oriented triangles, relative to the centre of the mesh bounding box.
+/// Signed volume enclosed by each cell (labels sorted ascending):
+/// [`crate::mesh::properties::signed_cell_volume`] over its triangles.
 pub(crate) fn signed_cell_volumes(mesh: &TissueMesh) -> (Vec<u32>, Vec<f64>) {
     let mut labels: Vec<u32> = mesh
         .triangle_cells
@@ -238,18 +240,22 @@ pub(crate) fn signed_cell_volumes(mesh: &TissueMesh) -> (Vec<u32>, Vec<f64>) {
         .collect();
     labels.sort_unstable();
     labels.dedup();
-    let origin = bounding_box_centre(&mesh.vertices);
-    let mut volumes = vec![0.0; labels.len()];
-    for (t, &[a, b]) in mesh.triangle_cells.iter().enumerate() {
-        let [p, q, r] = mesh.triangle_points(t).map(|x| sub(x, origin));
-        let v = dot(p, crate::geometry::vec::cross(q, r)) / 6.0;
-        if let Ok(i) = labels.binary_search(&a) {
-            volumes[i] += v;
-        }
-        if let Ok(i) = labels.binary_search(&b) {
-            volumes[i] -= v;
-        }
-    }
+    let index = |c: u32| labels.binary_search(&c).ok().map(|i| i as u32);
+    let sides = mesh
+        .triangle_cells
+        .iter()
+        .enumerate()
+        .flat_map(|(t, cells)| {
+            cells
+                .iter()
+                .filter_map(move |&c| index(c).map(|i| (i, t as u32)))
+        });
+    let rows = Csr::from_pairs(labels.len(), sides);
+    let volumes = rows
+        .rows()
+        .zip(&labels)
+        .map(|(triangles, &label)| signed_cell_volume(mesh, label, triangles))
+        .collect();
     (labels, volumes)
 }
 

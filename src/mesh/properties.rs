@@ -41,6 +41,38 @@ pub struct WallGeometry {
     pub triangles: usize,
 }
 
+/// Signed volume enclosed by `triangles`, the surface of cell `label`: the divergence
+/// theorem over the triangles oriented out of the cell (the convention on [`TissueMesh`]),
+/// relative to the cell's first vertex for precision. Positive for an outward-oriented
+/// closed surface, negative for an inward one. The crate's one cell volume: the invariants,
+/// the cell geometry and the quality estimators use it.
+pub fn signed_cell_volume(mesh: &TissueMesh, label: u32, triangles: &[u32]) -> f64 {
+    let origin = cell_origin(mesh, triangles);
+    triangles
+        .iter()
+        .map(|&t| volume6(outward_points(mesh, t, label, origin)))
+        .sum::<f64>()
+        / 6.0
+}
+
+/// The first vertex of the first triangle (the origin of a cell's volume sums).
+fn cell_origin(mesh: &TissueMesh, triangles: &[u32]) -> [f64; 3] {
+    triangles.first().map_or([0.0; 3], |&t| {
+        mesh.vertices[mesh.triangles[t as usize][0] as usize]
+    })
+}
+
+/// The points of triangle `t` oriented out of `label`, relative to `origin`.
+fn outward_points(mesh: &TissueMesh, t: u32, label: u32, origin: [f64; 3]) -> [[f64; 3]; 3] {
+    mesh.triangle_outward_from(t as usize, label)
+        .map(|v| sub(mesh.vertices[v as usize], origin))
+}
+
+/// Six times the signed volume of the tetrahedron of the origin and triangle pqr.
+fn volume6([p, q, r]: [[f64; 3]; 3]) -> f64 {
+    dot(p, cross(q, r))
+}
+
 /// Properties of every cell, in the order of [`Topology::cell_labels`].
 pub fn cell_geometry(mesh: &TissueMesh, topo: &Topology) -> Vec<CellGeometry> {
     topo.cell_triangles
@@ -48,17 +80,13 @@ pub fn cell_geometry(mesh: &TissueMesh, topo: &Topology) -> Vec<CellGeometry> {
         .enumerate()
         .map(|(i, triangles)| {
             let label = topo.cell_labels[i];
-            let origin = triangles.first().map_or([0.0; 3], |&t| {
-                mesh.vertices[mesh.triangles[t as usize][0] as usize]
-            });
-            let (mut volume, mut area, mut moment) = (0.0, 0.0, [0.0; 3]);
+            let origin = cell_origin(mesh, triangles);
+            let volume = signed_cell_volume(mesh, label, triangles);
+            let (mut area, mut moment) = (0.0, [0.0; 3]);
             let mut epidermal = false;
             for &t in triangles {
-                let tri = mesh.triangle_outward_from(t as usize, label);
-                let [p, q, r] = tri.map(|v| sub(mesh.vertices[v as usize], origin));
-                let v6 = dot(p, cross(q, r));
-                volume += v6 / 6.0;
-                moment = add(moment, scale(add(add(p, q), r), v6 / 24.0));
+                let [p, q, r] = outward_points(mesh, t, label, origin);
+                moment = add(moment, scale(add(add(p, q), r), volume6([p, q, r]) / 24.0));
                 area += 0.5 * norm(triangle_cross(p, q, r));
                 epidermal |= topo.triangle_cell_indices[t as usize][1] == EXTERIOR_INDEX;
             }

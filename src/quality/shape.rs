@@ -4,16 +4,16 @@
 use rayon::prelude::*;
 
 use crate::geometry::hull::convex_hull_volume;
-use crate::geometry::vec::{Vec3, add, centroid, cross, dot, norm, normalize, scale, sub};
+use crate::geometry::vec::{Vec3, add, cross, dot, norm, normalize, scale, sub};
 use crate::mesh::TissueMesh;
 
 use super::CellValues;
 use super::intrinsic::{clamp01, pos};
 use super::topology::MeshTopology;
 
-/// Volume of every cell (in the order of `topology.cells`), by the divergence theorem over
-/// its triangles oriented out of it (the mesh orientation convention), relative to the
-/// centroid of its vertices for precision.
+/// Volume of every cell (in the order of `topology.cells`):
+/// [`crate::mesh::properties::signed_cell_volume`], the divergence theorem over its
+/// triangles oriented out of it (the mesh orientation convention).
 ///
 /// The reference sums |det|/6 of the tetrahedra from the vertex centroid, which
 /// over-counts any cell that is not star-shaped from that centroid; the signed sum is exact
@@ -27,27 +27,7 @@ pub(crate) fn cell_volumes(mesh: &TissueMesh, topology: &MeshTopology) -> Vec<f6
 
 fn cell_volume(mesh: &TissueMesh, topology: &MeshTopology, c: usize) -> f64 {
     let label = topology.cells()[c];
-    let tris = topology.cell_triangles(c);
-    let o = centroid(
-        tris.iter()
-            .map(|&t| pos(mesh, mesh.triangles[t as usize][0])),
-    );
-    let mut six_v = 0.0;
-    for &t in tris {
-        let tri = mesh.triangles[t as usize];
-        let (a, b, cc) = (
-            sub(pos(mesh, tri[0]), o),
-            sub(pos(mesh, tri[1]), o),
-            sub(pos(mesh, tri[2]), o),
-        );
-        let det = dot(a, cross(b, cc));
-        six_v += if mesh.triangle_cells[t as usize][0] == label {
-            det
-        } else {
-            -det
-        };
-    }
-    six_v / 6.0
+    crate::mesh::properties::signed_cell_volume(mesh, label, topology.cell_triangles(c))
 }
 
 /// The vertices of cell `c` (sorted, unique).
