@@ -1,8 +1,10 @@
-//! A tiny, fast, deterministic hasher for the packed label keys of the voxel pass
-//! (FxHash-style multiply-rotate over 64-bit words, with a final xor-shift and multiply so
-//! the low bits the hash table indexes with depend on every input bit).
+//! The crate's one fast, deterministic hasher for integer keys: the packed label keys of
+//! the voxel pass, the packed edges, triangles and tetrahedra of the DRACO optimization
+//! (`draco::optimize::hash`). FxHash-style multiply-rotate over 64-bit words, with a final
+//! xor-shift and multiply so the low bits the hash table indexes with depend on every
+//! input bit. Map iteration order is never used for anything order-dependent.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// The multiplier of FxHash (rustc's hasher).
@@ -56,6 +58,9 @@ impl Hasher for LabelHasher {
 
 /// A `HashMap` with [`LabelHasher`].
 pub(crate) type LabelMap<K, V> = HashMap<K, V, BuildHasherDefault<LabelHasher>>;
+
+/// A `HashSet` with [`LabelHasher`].
+pub(crate) type LabelSet<K> = HashSet<K, BuildHasherDefault<LabelHasher>>;
 
 #[cfg(test)]
 mod tests {

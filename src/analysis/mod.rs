@@ -57,7 +57,7 @@ pub struct Corner {
 
 mod box_corners;
 mod components;
-mod hash;
+pub(crate) mod hash;
 mod layers;
 mod sample;
 mod scan;

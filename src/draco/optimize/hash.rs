@@ -1,53 +1,10 @@
-//! A fast, deterministic hasher for integer keys (edges packed in `u64`, triangles and
-//! tetrahedra packed in `u128`) and the packing helpers. Map iteration order is never
-//! used for anything order-dependent: callers sort the keys first.
+//! The packing of edges (`u64`), triangles and tetrahedra (`u128`) into integer keys, and
+//! the maps and sets over them (the crate's one integer hasher, from
+//! [`crate::analysis::hash`]). Map iteration order is never used for anything
+//! order-dependent: callers sort the keys first.
 
-use std::collections::{HashMap, HashSet};
-use std::hash::{BuildHasherDefault, Hasher};
-
-/// Multiplicative hasher in the style of rustc's FxHash.
-#[derive(Debug, Default, Clone, Copy)]
-pub(crate) struct FxHasher(u64);
-
-const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
-
-impl FxHasher {
-    #[inline]
-    fn add(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(SEED);
-    }
-}
-
-impl Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut buf = [0u8; 8];
-            buf[..chunk.len()].copy_from_slice(chunk);
-            self.add(u64::from_le_bytes(buf));
-        }
-    }
-    fn write_u32(&mut self, i: u32) {
-        self.add(u64::from(i));
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.add(i);
-    }
-    fn write_u128(&mut self, i: u128) {
-        self.add(i as u64);
-        self.add((i >> 64) as u64);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.add(i as u64);
-    }
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// Hash map with [`FxHasher`].
-pub(crate) type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
-/// Hash set with [`FxHasher`].
-pub(crate) type FxSet<K> = HashSet<K, BuildHasherDefault<FxHasher>>;
+/// Hash map and set of the crate's integer-key hasher ([`crate::analysis::hash`]).
+pub(crate) use crate::analysis::hash::{LabelMap as FxMap, LabelSet as FxSet};
 
 /// Packs a sorted edge.
 pub(crate) fn edge_key(e: [u32; 2]) -> u64 {
