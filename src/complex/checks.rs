@@ -15,18 +15,10 @@ use super::build::{SimplicialComplex, from_tetrahedra};
 use crate::geometry::vec::{Vec3, cross, dot, norm, sub};
 use crate::{Error, ErrorKind, Result};
 
-/// Exact orientation of tetrahedron abcd: positive when d is on the side of the normal of
-/// abc (right-hand rule), i.e. the sign of ((b − a) × (c − a))·(d − a); zero when coplanar.
-/// The sign is exact (Shewchuk's adaptive predicate).
-pub fn orient3d(a: Vec3, b: Vec3, c: Vec3, d: Vec3) -> f64 {
-    let p = |v: Vec3| robust::Coord3D {
-        x: v[0],
-        y: v[1],
-        z: v[2],
-    };
-    // Shewchuk's orient3d is positive when d lies below abc, the opposite convention.
-    -robust::orient3d(p(a), p(b), p(c), p(d))
-}
+/// Exact orientation of tetrahedron abcd (the geometry module's predicate, re-exported
+/// for the complex checks and their users): positive when d is on the side of the normal
+/// of abc (right-hand rule), zero when coplanar.
+pub use crate::geometry::predicates::orient3d;
 
 /// Counts of a manifold tetrahedrization.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
