@@ -5,6 +5,7 @@
 use std::fmt::Write;
 
 use super::{Estimator, Quality};
+use serde_json::{Map, Value};
 
 /// Width of the bar column of [`table`], in characters.
 const BAR_WIDTH: usize = 20;
@@ -97,64 +98,42 @@ fn truncate(s: &str, n: usize) -> String {
     s.chars().take(n).collect()
 }
 
-/// One JSON object: every estimator key with its value (`null` when not computed), then
-/// `mean`, `min`, `triangles`, `cells`, `seconds`, `overlap_voxels`.
-pub fn json(quality: &Quality) -> String {
-    let mut out = String::from("{");
+/// The JSON object of [`json`], keys in their order (serde_json `preserve_order`).
+fn json_object(quality: &Quality) -> Map<String, Value> {
+    let mut object = Map::new();
     for e in Estimator::ALL {
-        let _ = write!(out, "\"{}\": {}, ", e.key(), number(quality.get(e)));
+        object.insert(e.key().to_string(), quality.get(e).into());
     }
-    let _ = write!(
-        out,
-        "\"mean\": {}, \"min\": {}, \"triangles\": {}, \"cells\": {}, \"seconds\": {}, \"overlap_voxels\": {}}}",
-        number(Some(quality.mean)),
-        number(Some(quality.min)),
-        quality.triangles,
-        quality.cells,
-        number(Some(quality.seconds)),
-        quality.overlap_voxels
-    );
-    out
+    object.insert("mean".into(), quality.mean.into());
+    object.insert("min".into(), quality.min.into());
+    object.insert("triangles".into(), quality.triangles.into());
+    object.insert("cells".into(), quality.cells.into());
+    object.insert("seconds".into(), quality.seconds.into());
+    object.insert("overlap_voxels".into(), quality.overlap_voxels.into());
+    object
+}
+
+/// One JSON object: every estimator key with its value (`null` when not computed or not
+/// finite), then `mean`, `min`, `triangles`, `cells`, `seconds`, `overlap_voxels`.
+pub fn json(quality: &Quality) -> String {
+    Value::Object(json_object(quality)).to_string()
 }
 
 /// Like [`json`] with a first key `"mesh"` holding `name`.
 pub fn json_named(name: &str, quality: &Quality) -> String {
-    format!("{{\"mesh\": {}, {}", json_string(name), &json(quality)[1..])
+    named_object(name, quality).to_string()
+}
+
+fn named_object(name: &str, quality: &Quality) -> Value {
+    let mut object = Map::new();
+    object.insert("mesh".into(), name.into());
+    object.extend(json_object(quality));
+    Value::Object(object)
 }
 
 /// A JSON array of [`json_named`] objects, one per mesh, in order.
 pub fn json_list(meshes: &[(&str, &Quality)]) -> String {
-    let items: Vec<String> = meshes.iter().map(|(n, q)| json_named(n, q)).collect();
-    format!("[{}]", items.join(", "))
-}
-
-/// A JSON number, or `null` for a missing or non-finite value.
-fn number(value: Option<f64>) -> String {
-    match value {
-        Some(v) if v.is_finite() => format!("{v}"),
-        _ => "null".to_string(),
-    }
-}
-
-/// A JSON string literal with the required escapes.
-pub fn json_string(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            '\r' => out.push_str("\\r"),
-            '\t' => out.push_str("\\t"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(out, "\\u{:04x}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
+    Value::Array(meshes.iter().map(|(n, q)| named_object(n, q)).collect()).to_string()
 }
 
 /// Colours of the overlaid meshes, cycled.
@@ -362,36 +341,52 @@ mod tests {
         }
     }
 
+    fn parsed(text: &str) -> Value {
+        serde_json::from_str(text).unwrap()
+    }
+
     #[test]
     fn json_has_every_key_and_nulls_for_missing_values() {
         let mut q = sample([0.5; 12]);
         q.values[3] = None;
-        let j = json(&q);
-        for e in Estimator::ALL {
-            assert!(j.contains(&format!("\"{}\": ", e.key())), "{}", e.key());
-        }
-        assert!(j.contains("\"image_accuracy\": null"));
-        assert!(j.contains("\"cell_convexity\": 0.5,"));
-        assert!(j.contains("\"triangles\": 1234"));
-        assert!(j.starts_with('{') && j.ends_with('}'));
-        assert_eq!(j.matches(':').count(), 12 + 6);
-        assert_eq!(json_string("a\"b\\c\n\u{1}"), "\"a\\\"b\\\\c\\n\\u0001\"");
+        q.seconds = f64::NAN;
+        let j = parsed(&json(&q));
+        let object = j.as_object().unwrap();
+        let keys: Vec<&str> = object.keys().map(String::as_str).collect();
+        let mut expected: Vec<&str> = Estimator::ALL.iter().map(|e| e.key()).collect();
+        expected.extend([
+            "mean",
+            "min",
+            "triangles",
+            "cells",
+            "seconds",
+            "overlap_voxels",
+        ]);
+        assert_eq!(keys, expected, "every key, in order");
+        assert_eq!(j["image_accuracy"], Value::Null);
+        assert_eq!(j["seconds"], Value::Null, "non-finite is null");
+        assert_eq!(j["cell_convexity"], 0.5);
+        assert_eq!(j["triangles"], 1234);
     }
 
     #[test]
     fn named_objects_and_lists() {
         let a = sample([0.5; 12]);
         let b = sample([0.25; 12]);
-        let one = json_named("a \"x\".ply", &a);
-        assert!(one.starts_with("{\"mesh\": \"a \\\"x\\\".ply\", \"cell_convexity\": 0.5,"));
+        let one = parsed(&json_named("a \"x\".ply", &a));
+        assert_eq!(one["mesh"], "a \"x\".ply");
+        assert_eq!(one.as_object().unwrap().keys().next().unwrap(), "mesh");
+        let mut rest = one.as_object().unwrap().clone();
+        rest.remove("mesh");
+        assert_eq!(Value::Object(rest), parsed(&json(&a)));
+        let list = parsed(&json_list(&[("a", &a), ("b", &b)]));
+        let items = list.as_array().unwrap();
+        assert_eq!(items.len(), 2);
         assert_eq!(
-            &one[one.find("\"cell_convexity\"").unwrap()..],
-            &json(&a)[1..]
+            (&items[0]["mesh"], &items[1]["mesh"]),
+            (&"a".into(), &"b".into())
         );
-        let list = json_list(&[("a", &a), ("b", &b)]);
-        assert!(list.starts_with("[{\"mesh\": \"a\", ") && list.ends_with("}]"));
-        assert_eq!(list.matches("\"mesh\"").count(), 2);
-        assert!(list.contains("}, {\"mesh\": \"b\", \"cell_convexity\": 0.25,"));
+        assert_eq!(items[1]["cell_convexity"], 0.25);
         assert_eq!(json_list(&[]), "[]");
     }
 

@@ -2,7 +2,7 @@
 //! the time of each step, as text or as one JSON object.
 
 use crate::args::{Args, OptSpec, help_lines};
-use crate::json::Json;
+use crate::json::{Json, JsonObject};
 use crate::progress::{TerminalProgress, timed};
 use crate::{CliError, CliResult, demo};
 use dracostem::analysis::{AnalysisOptions, ImageAdjacency, analyze};

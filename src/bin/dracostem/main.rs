@@ -1,5 +1,6 @@
 //! The `dracostem` command-line tool over the Rust API: `info`, `synth`, `mesh`,
-//! `quality`, `enhance`. Std-only argument parsing; `--json` prints one JSON object on stdout.
+//! `quality`, `enhance`. Std-only argument parsing; `--json` prints one JSON object on stdout
+//! (serde_json).
 
 mod args;
 mod demo;

@@ -4,7 +4,7 @@
 //! table, JSON and spider plot.
 
 use crate::args::{Args, OptSpec, help_lines};
-use crate::json::Json;
+use crate::json::{Json, JsonObject};
 use crate::progress::{TerminalProgress, timed};
 use crate::stem::{STEM_SPECS, add_seconds, report_json, stem_options};
 use crate::{CliError, CliResult, demo, quality};

@@ -2,7 +2,7 @@
 //! `enhance`, the JSON of a STEM report, and the `enhance MESH.ply IMAGE -o OUT` command.
 
 use crate::args::{Args, OptSpec, help_lines};
-use crate::json::Json;
+use crate::json::{Json, JsonObject};
 use crate::progress::{TerminalProgress, timed};
 use crate::{CliError, CliResult, quality};
 use dracostem::analysis::{AnalysisOptions, analyze};
