@@ -7,6 +7,9 @@
 //! the cycles on DRACO, the untangling on a mesh with crossing walls, the Taubin sigma
 //! with smoothing, the flip valence weight with flips): the context is set on both sides.
 
+mod capi_common;
+
+use capi_common::{c_image, image_with, options, vertices_and_triangles};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
@@ -16,26 +19,10 @@ use dracostem::capi::tissue::*;
 use dracostem::image::LabelVolume;
 use dracostem::image::synth::{SynthParams, dome_tissue};
 use std::collections::BTreeSet;
-use std::ffi::{CStr, CString};
+use std::ffi::CStr;
 use std::ptr;
 
 type Pairs<'a> = &'a [(&'a str, &'a str)];
-
-fn options(pairs: Pairs) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    unsafe {
-        assert_eq!(dracostem_options_new(&mut o), dracostem_status::Ok);
-        for (key, value) in pairs {
-            let (k, v) = (CString::new(*key).unwrap(), CString::new(*value).unwrap());
-            assert_eq!(
-                dracostem_options_set(o, k.as_ptr(), v.as_ptr()),
-                dracostem_status::Ok,
-                "{key} = {value}"
-            );
-        }
-    }
-    o
-}
 
 /// Every option key, from the message of an unknown one ("... (known: a, b, ...)").
 fn known_keys() -> BTreeSet<String> {
@@ -62,63 +49,21 @@ fn dome() -> LabelVolume {
 
 /// `dracostem_image_from_buffer` of `volume` with `pairs`: the status and the summary.
 fn image_summary(volume: &LabelVolume, pairs: Pairs) -> (dracostem_status, Vec<String>) {
-    let labels: Vec<u16> = (0..volume.len())
-        .map(|i| volume.data().get(i) as u16)
-        .collect();
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
     let o = options(pairs);
-    let mut img = ptr::null_mut();
+    let (status, img) = image_with(volume, o);
+    let mut info = dracostem_image_summary::default();
     unsafe {
-        let status = dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            o,
-            &mut img,
-        );
-        let mut info = dracostem_image_summary::default();
         if status == dracostem_status::Ok {
             assert_eq!(dracostem_image_info(img, &mut info), dracostem_status::Ok);
         }
         dracostem_image_free(img);
         dracostem_options_free(o);
-        let summary = format!(
-            "{:?} {} {}",
-            info.voxel_size, info.background, info.cell_count
-        );
-        (status, vec![summary])
     }
-}
-
-fn image_of(volume: &LabelVolume) -> *mut dracostem_image {
-    let labels: Vec<u16> = (0..volume.len())
-        .map(|i| volume.data().get(i) as u16)
-        .collect();
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
+    let summary = format!(
+        "{:?} {} {}",
+        info.voxel_size, info.background, info.cell_count
+    );
+    (status, vec![summary])
 }
 
 fn tissue_with(image: *const dracostem_image, pairs: Pairs) -> *mut dracostem_tissue {
@@ -158,26 +103,6 @@ fn analysis(image: *const dracostem_image, pairs: Pairs) -> Vec<[u32; 3]> {
     }
 }
 
-/// Vertex positions and triangles of a mesh.
-fn arrays(mesh: *const dracostem_mesh) -> (Vec<f64>, Vec<u32>) {
-    unsafe {
-        let (mut xyz, mut nv) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_vertices(mesh, &mut xyz, &mut nv),
-            dracostem_status::Ok
-        );
-        let (mut ijk, mut nt) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangles(mesh, &mut ijk, &mut nt),
-            dracostem_status::Ok
-        );
-        (
-            std::slice::from_raw_parts(xyz, 3 * nv).to_vec(),
-            std::slice::from_raw_parts(ijk, 3 * nt).to_vec(),
-        )
-    }
-}
-
 fn pipeline_mesh(tissue: *const dracostem_tissue, pairs: Pairs) -> *mut dracostem_mesh {
     let o = options(pairs);
     let mut mesh = ptr::null_mut();
@@ -199,7 +124,7 @@ struct MeshCopy {
 /// The DRACO mesh of the dome without untangling (some crossing walls): the STEM input.
 fn stem_input(tissue: *const dracostem_tissue) -> MeshCopy {
     let mesh = pipeline_mesh(tissue, &[("method", "draco"), ("untangle", "false")]);
-    let (vertices, triangles) = arrays(mesh);
+    let (vertices, triangles) = vertices_and_triangles(mesh);
     unsafe {
         let (mut cells, mut n) = (ptr::null(), 0usize);
         assert_eq!(
@@ -238,15 +163,18 @@ fn enhanced(
         assert_eq!(status, dracostem_status::Ok);
         let status = dracostem_mesh_enhance(mesh, tissue, o, None, ptr::null_mut());
         assert_eq!(status, dracostem_status::Ok, "{pairs:?}");
-        let out = arrays(mesh);
+        let out = vertices_and_triangles(mesh);
         dracostem_mesh_free(mesh);
         dracostem_options_free(o);
         out
     }
 }
 
+/// One case: a key, a value with an effect, and the context both sides are run in.
+type Case = (&'static str, &'static str, Pairs<'static>);
+
 /// (key, value, context): pipeline keys, on the mesh of `dracostem_tissue_mesh`.
-const PIPELINE_CASES: &[(&str, &str, &[(&str, &str)])] = &[
+const PIPELINE_CASES: &[Case] = &[
     ("method", "draco", &[]),
     ("triangulation", "cdt", &[]),
     ("delaunay_z_scale", "3", &[]),
@@ -262,7 +190,7 @@ const PIPELINE_CASES: &[(&str, &str, &[(&str, &str)])] = &[
 
 /// (key, value, context): STEM keys, on the result of `dracostem_mesh_enhance`, all with
 /// a short run (BASE_STEM) on both sides.
-const STEM_CASES: &[(&str, &str, &[(&str, &str)])] = &[
+const STEM_CASES: &[Case] = &[
     ("stem_edge_length", "1.5", &[]),
     ("stem_triangles_per_cell", "60", &[]),
     ("stem_split", "false", &[]),
@@ -285,7 +213,11 @@ const STEM_CASES: &[(&str, &str, &[(&str, &str)])] = &[
     ("stem_weight_image", "0", &[]),
     ("stem_attach_max_distance", "0.05", &[]),
     ("stem_flip_passes", "2", &[]),
-    ("stem_flip_valence_weight", "0", &[("stem_flip_passes", "2")]),
+    (
+        "stem_flip_valence_weight",
+        "0",
+        &[("stem_flip_passes", "2")],
+    ),
     ("stem_polish_iterations", "1", &[]),
     ("stem_smoothing_iterations", "2", &[]),
     ("stem_untangle_rounds", "0", &[]),
@@ -321,7 +253,7 @@ fn every_option_key_changes_the_result_of_its_call() {
     covered.insert("memory_limit");
 
     // Analysis: the cells' layers, margin flags and component counts.
-    let image = image_of(&volume);
+    let image = c_image(&volume);
     let reference = analysis(image, &[]);
     for (key, value) in [("margin_voxels", "0"), ("components", "false")] {
         assert_ne!(
@@ -336,7 +268,7 @@ fn every_option_key_changes_the_result_of_its_call() {
     let tissue = tissue_with(image, &[]);
     let mesh_arrays = |pairs: Pairs| {
         let mesh = pipeline_mesh(tissue, pairs);
-        let out = arrays(mesh);
+        let out = vertices_and_triangles(mesh);
         unsafe { dracostem_mesh_free(mesh) };
         out
     };

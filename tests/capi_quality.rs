@@ -3,46 +3,23 @@
 //! settings or from both handles, a refused image that is not the tissue's, and only the
 //! image-free estimators without an image.
 
+mod capi_common;
+
+use capi_common::{c_image, options};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
 use dracostem::capi::quality::*;
 use dracostem::capi::status::*;
 use dracostem::capi::tissue::*;
-use dracostem::image::{LabelData, LabelVolume};
 use dracostem::quality::blocks::{Blocks, block_image, block_mesh};
-use std::ffi::{CStr, CString};
+use std::ffi::CStr;
 use std::ptr;
 
 /// 3×3×3 cubes of 2 µm, walls between the centres of 0.5 µm voxels (as in
 /// `src/quality/tests.rs`).
 fn cube_grid() -> Blocks {
     Blocks::grid([3, 3, 3], 1.75, 2.0)
-}
-
-fn c_image(volume: &LabelVolume) -> *mut dracostem_image {
-    let LabelData::U16(labels) = volume.data() else {
-        panic!("16-bit block image")
-    };
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
 }
 
 fn c_mesh(blocks: &Blocks) -> *mut dracostem_mesh {
@@ -62,22 +39,6 @@ fn c_mesh(blocks: &Blocks) -> *mut dracostem_mesh {
     };
     assert_eq!(status, dracostem_status::Ok);
     out
-}
-
-fn c_options(settings: &[(&str, &str)]) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    assert_eq!(
-        unsafe { dracostem_options_new(&mut o) },
-        dracostem_status::Ok
-    );
-    for (key, value) in settings {
-        let (k, v) = (CString::new(*key).unwrap(), CString::new(*value).unwrap());
-        assert_eq!(
-            unsafe { dracostem_options_set(o, k.as_ptr(), v.as_ptr()) },
-            dracostem_status::Ok
-        );
-    }
-    o
 }
 
 /// The twelve scores (None: not available) of a quality computation.
@@ -135,7 +96,7 @@ fn quality_from_the_tissue_the_image_or_both_gives_the_known_scores() {
         assert!((got - v).abs() < 1e-9, "{e:?} = {got}, expected {v}");
     }
     // The image alone, analysed with the options' analysis settings; both handles.
-    let options = c_options(&[("margin_voxels", "0"), ("components", "false")]);
+    let options = options(&[("margin_voxels", "0"), ("components", "false")]);
     assert_eq!(scores(mesh, image, ptr::null(), options), from_tissue);
     assert_eq!(scores(mesh, image, tissue, ptr::null()), from_tissue);
     // No image: the seven image-free estimators, the same values.
@@ -158,7 +119,7 @@ fn an_image_that_is_not_the_tissues_is_refused() {
     let blocks = cube_grid();
     let volume = block_image(&blocks, [19, 19, 19], 0.5);
     let (image, other, mesh) = (c_image(&volume), c_image(&volume), c_mesh(&blocks));
-    let options = c_options(&[]);
+    let options = options(&[]);
     unsafe {
         let mut tissue = ptr::null_mut();
         assert_eq!(
