@@ -405,11 +405,17 @@ fn scrambled_grid() -> (AdjacencyComplex, Vec<[u32; 4]>) {
     (start, corners)
 }
 
+/// The annealing's ΔE is ω_image·ΔI + ω_adjacency·ΔA + ω_geometry·ΔG, where ΔI and ΔA are
+/// exact changes of [`global_energy`]'s two terms but ΔG compares only the tetrahedra of
+/// the move (their mean longest edge and largest eccentricity) and is no difference of a
+/// global function. With ω_geometry = 0 the energy the annealing minimises is exactly
+/// [`global_energy`], which this test checks.
 #[test]
 fn energy_decreases_on_a_perturbed_complex() {
     let (start, corners) = scrambled_grid();
     let options = OptimizeOptions {
         min_cell_neighbors: 0,
+        omega_geometry: 0.0,
         ..test_options()
     };
     let before = global_energy(&start, &corners, &options);
