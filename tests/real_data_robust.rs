@@ -4,7 +4,8 @@
 //! - the streaky multi-component patch: cells at the edges of the box have sharply bent
 //!   outer walls, which the vertex-mean star folded inside out (DRACO-Star failed);
 //! - the ovule crop: carving treated the box as the tissue surface and removed most cells
-//!   (Voronoi-Star meshed 21 of 50 cells, DRACO-Star 6);
+//!   (Voronoi-Star meshed 21 of 50 cells, DRACO-Star 6); now every cell with an image
+//!   corner is kept (ovule 50 of 50, patch 103 of 105);
 //! - the cell convexity of the Voronoi-CDT mesh of the ovule is a real ratio (it saturated
 //!   at 0 on the 21 badly carved cells).
 
@@ -23,6 +24,11 @@ use dracostem::quality::{Estimator, QualityOptions, compute_intrinsic};
 
 const PATCH: &str = "derived/sample_patch_label.inr.gz";
 const OVULE: &str = "derived/sample_ovule_label.inr.gz";
+
+/// The least cell convexity of the ovule's Voronoi-CDT mesh: measured 0.431 (worst cell
+/// 0.259) when this bound was set (the 21 badly carved cells of before the carving fix
+/// gave 0).
+const CONVEXITY: f64 = 0.40;
 
 fn tissue(relative: &str) -> Tissue {
     Tissue::load(&data_dir().join(relative))
@@ -64,8 +70,9 @@ fn streaky_patch_meshes_with_draco_star_and_cdt() {
                 .unwrap_or_else(|e| panic!("seed {seed} {triangulation:?}: {e}"));
             assert_mesh_valid(&out.mesh);
             let cells = meshed_cells(&out);
+            // Every cell with an image corner (103: two cells have none).
             assert!(
-                cells >= 90,
+                cells >= 103,
                 "seed {seed} {triangulation:?}: {cells} of 105 cells meshed"
             );
             apex_walls += out.dual.apex_centred.iter().filter(|&&a| a).count();
@@ -82,7 +89,7 @@ fn streaky_patch_voronoi_keeps_the_cells_along_the_box() {
         InterfaceTriangulation::Star,
     );
     let cells = meshed_cells(&out);
-    assert!(cells >= 100, "{cells} of 105 cells meshed");
+    assert!(cells >= 103, "{cells} of 105 cells meshed");
     // The cells at the box edges have bent outer walls, centred on their apex.
     assert!(
         out.dual.apex_centred.iter().any(|&a| a),
@@ -93,7 +100,7 @@ fn streaky_patch_voronoi_keeps_the_cells_along_the_box() {
 #[test]
 fn tiled_ovule_keeps_its_cells() {
     let tissue = tissue(OVULE);
-    for (method, least) in [(Method::Voronoi, 50), (Method::Draco, 45)] {
+    for (method, least) in [(Method::Voronoi, 50), (Method::Draco, 50)] {
         for triangulation in [
             InterfaceTriangulation::Star,
             InterfaceTriangulation::Delaunay,
@@ -118,10 +125,17 @@ fn tiled_ovule_voronoi_cdt_convexity_is_a_real_ratio() {
     );
     let quality = compute_intrinsic(&out.mesh, &QualityOptions::default()).unwrap();
     let convexity = quality.get(Estimator::CellConvexity).unwrap();
-    assert!(convexity > 0.2, "cell convexity {convexity}");
     let per_cell = quality.cell_values(Estimator::CellConvexity).unwrap();
+    let worst = per_cell
+        .values
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("ovule Voronoi-CDT cell convexity {convexity:.4}, worst cell {worst:.4}");
+    assert!(convexity > CONVEXITY, "cell convexity {convexity}");
     assert_eq!(per_cell.values.len(), 50);
-    assert!(per_cell.values.iter().all(|&v| v > 0.0 && v <= 1.0));
+    // The per-cell scores are clamped to [0, 1]: a cell at 0 is one the formula saturated.
+    assert!(worst > 0.0, "a cell's convexity saturated at 0");
 }
 
 #[test]

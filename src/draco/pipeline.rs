@@ -875,9 +875,7 @@ mod tests {
         };
         let volume = dome_tissue(&params).unwrap().volume;
         let (layered, meshed) = check_layer_method(&volume);
-        assert!(
-            meshed * 4 >= layered * 3,
-            "{meshed} of {layered} layer cells meshed"
-        );
+        // Every L1 and L2 cell (46 of 46 when this check was tightened from 75 %).
+        assert_eq!(meshed, layered, "{meshed} of {layered} layer cells meshed");
     }
 }
