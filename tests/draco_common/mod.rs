@@ -1,12 +1,14 @@
-//! Test helpers for the draco tests: a synthetic weighted anisotropic Voronoi tissue
-//! analysed with `analysis::analyze` (stand-in until `image::synth` is on main), the cell
-//! 2-adjacency and the mesh checks.
+//! Test helpers for the draco tests: a ball of weighted anisotropic Voronoi cells (seeds
+//! drawn here, labels by the library's power-diagram query `image::power_grid`, which
+//! `image::synth` uses for its domes), analysed with `analysis::analyze`; the cell
+//! 2-adjacency, the cell volume and image accuracy figures, and the mesh checks.
 #![allow(dead_code)]
 
 use std::collections::{HashMap, HashSet};
 
-use dracostem::analysis::{AnalysisOptions, Corner, ImageAdjacency, analyze};
+use dracostem::analysis::{AnalysisOptions, CellStats, Corner, ImageAdjacency, analyze};
 use dracostem::draco::pipeline::DracoInput;
+use dracostem::image::power_grid::PowerGrid;
 use dracostem::image::{LabelData, LabelVolume};
 use dracostem::mesh::TissueMesh;
 use dracostem::progress::Progress;
@@ -67,6 +69,12 @@ pub fn synthetic_tissue(p: &TissueParams) -> Tissue {
     let margin = 3.0 * p.voxel;
     let n = ((2.0 * p.radius + 2.0 * margin) / p.voxel).ceil() as usize + 1;
     let origin = p.radius + margin;
+    // The anisotropic metric is the power diagram of the z-stretched space.
+    let stretch = |q: [f64; 3]| [q[0], q[1], q[2] * p.anisotropy];
+    let sites: Vec<[f64; 3]> = seeds.iter().map(|&q| stretch(q)).collect();
+    let lo = stretch([-origin; 3]);
+    let hi = stretch([origin; 3]);
+    let grid = PowerGrid::new(&sites, &weights, lo, hi, 2.0 * spacing);
     let mut data = vec![1u16; n * n * n];
     for k in 0..n {
         for j in 0..n {
@@ -75,17 +83,7 @@ pub fn synthetic_tissue(p: &TissueParams) -> Tissue {
                 if x.iter().map(|v| v * v).sum::<f64>() >= p.radius * p.radius {
                     continue;
                 }
-                let mut best = (f64::INFINITY, 0);
-                for (s, q) in seeds.iter().enumerate() {
-                    let d = (x[0] - q[0]).powi(2)
-                        + (x[1] - q[1]).powi(2)
-                        + ((x[2] - q[2]) * p.anisotropy).powi(2)
-                        - weights[s];
-                    if d < best.0 {
-                        best = (d, s);
-                    }
-                }
-                data[i + n * (j + n * k)] = best.1 as u16 + 2;
+                data[i + n * (j + n * k)] = grid.nearest(stretch(x)) as u16 + 2;
             }
         }
     }
@@ -168,14 +166,48 @@ pub fn assert_mesh_valid(mesh: &TissueMesh) {
     }
 }
 
+/// Asserts by brute force that `tetrahedra` over `points` is a Delaunay tetrahedrization:
+/// every tetrahedron has a positive volume and no point strictly inside its circumsphere
+/// (exact `robust::insphere`, each tetrahedron against every point), and the volumes sum
+/// to the convex hull's, so the tetrahedra tile the hull without overlap.
+pub fn assert_delaunay(points: &[[f64; 3]], tetrahedra: &[[u32; 4]]) {
+    let c = |p: [f64; 3]| robust::Coord3D {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    };
+    let mut volume = 0.0;
+    for t in tetrahedra {
+        let [a, b, q, d] = t.map(|v| c(points[v as usize]));
+        let orientation = robust::orient3d(a, b, q, d);
+        assert!(orientation != 0.0, "flat tetrahedron {t:?}");
+        let sign = orientation.signum();
+        for (i, &p) in points.iter().enumerate() {
+            if t.contains(&(i as u32)) {
+                continue;
+            }
+            let inside = sign * robust::insphere(a, b, q, d, c(p));
+            assert!(inside <= 0.0, "point {i} inside the circumsphere of {t:?}");
+        }
+        volume += orientation.abs() / 6.0;
+    }
+    let hull = dracostem::geometry::hull::convex_hull_volume(points);
+    assert!(
+        (volume - hull).abs() <= 1e-9 * hull,
+        "tetrahedra {volume} µm³, convex hull {hull} µm³"
+    );
+}
+
 /// Jaccard index of the plain Delaunay edges of the cell barycenters against the cell pairs
 /// (background excluded) of the image's 4-label corners: how hard a tissue is for
-/// Voronoi-like meshing (p194-t2 0.68, seg_2_ok 0.74).
+/// Voronoi-like meshing (p194-t2 0.68, seg_2_ok 0.74). The Delaunay is the crate's,
+/// checked here by brute force ([`assert_delaunay`]), so the figure does not rest on it.
 pub fn delaunay_hardness(tissue: &Tissue) -> f64 {
     let background = tissue.volume.background();
     let delaunay =
         dracostem::draco::pipeline::delaunay_complex(&tissue.adjacency.cells, background, 1.0)
             .unwrap();
+    assert_delaunay(&delaunay.positions, &delaunay.tetrahedra);
     let edges = pairs_of(
         delaunay
             .tetrahedra
@@ -210,4 +242,41 @@ pub fn image_walls(tissue: &Tissue) -> Vec<[u32; 2]> {
         .collect();
     walls.sort_unstable();
     walls
+}
+
+/// The relative volume differences |V_mesh − V_image| / V_image of the cells of `mesh`
+/// (V_image: the cell's voxel volume in `cells`) with their labels, largest first: the
+/// figure of the reference's check that every dual cell is within 33 % of its voxel volume.
+pub fn cell_volume_errors(mesh: &TissueMesh, cells: &[CellStats]) -> Vec<(f64, u32)> {
+    let image: HashMap<u32, f64> = cells.iter().map(|c| (c.label, c.volume)).collect();
+    let mut errors: Vec<(f64, u32)> =
+        dracostem::mesh::properties::cell_geometry(mesh, &mesh.topology())
+            .iter()
+            .map(|c| {
+                (
+                    (c.volume - image[&c.label]).abs() / image[&c.label],
+                    c.label,
+                )
+            })
+            .collect();
+    errors.sort_by(|a, b| b.0.total_cmp(&a.0));
+    errors
+}
+
+/// The share of `errors` ([`cell_volume_errors`]) within 33 %.
+pub fn share_within_33_percent(errors: &[(f64, u32)]) -> f64 {
+    errors.iter().filter(|e| e.0 <= 0.33).count() as f64 / errors.len().max(1) as f64
+}
+
+/// The image accuracy estimator (voxel overlap of the voxelized mesh with the image).
+pub fn image_accuracy(mesh: &TissueMesh, tissue: &Tissue) -> f64 {
+    use dracostem::quality::{Estimator, ImageReference, QualityOptions, compute_with_reference};
+    let reference = ImageReference {
+        cells: &tissue.adjacency.cells,
+        corners: &tissue.adjacency.corners,
+    };
+    compute_with_reference(mesh, &tissue.volume, reference, &QualityOptions::default())
+        .unwrap()
+        .get(Estimator::ImageAccuracy)
+        .unwrap()
 }
