@@ -2,6 +2,9 @@
 //! `dracostem_tissue_mesh` (Voronoi and DRACO), cancellation and failures leave the complex
 //! unchanged, NULL / wrong / foreign handles, and the layer complex on tissues with L1/L2.
 
+mod capi_common;
+
+use capi_common::{c_image as image_of, options};
 use dracostem::capi::complex::*;
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
@@ -12,49 +15,6 @@ use dracostem::image::LabelVolume;
 use dracostem::image::synth::{SphereParams, SynthParams, dome_tissue, sphere_tissue};
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr;
-
-/// A C image of `volume` (16-bit labels).
-fn image_of(volume: &LabelVolume) -> *mut dracostem_image {
-    let labels: Vec<u16> = (0..volume.len())
-        .map(|i| volume.data().get(i) as u16)
-        .collect();
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
-}
-
-/// Options with `key = value` pairs set.
-fn options(pairs: &[(&str, &str)]) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    unsafe {
-        assert_eq!(dracostem_options_new(&mut o), dracostem_status::Ok);
-        for (key, value) in pairs {
-            let (k, v) = (CString::new(*key).unwrap(), CString::new(*value).unwrap());
-            assert_eq!(
-                dracostem_options_set(o, k.as_ptr(), v.as_ptr()),
-                dracostem_status::Ok,
-                "{key} = {value}"
-            );
-        }
-    }
-    o
-}
 
 /// The analysed tissue of `volume`.
 fn tissue_of(volume: &LabelVolume) -> *mut dracostem_tissue {
