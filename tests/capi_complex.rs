@@ -2,6 +2,9 @@
 //! `dracostem_tissue_mesh` (Voronoi and DRACO), cancellation and failures leave the complex
 //! unchanged, NULL / wrong / foreign handles, and the layer complex on tissues with L1/L2.
 
+mod capi_common;
+
+use capi_common::{c_image as image_of, options};
 use dracostem::capi::complex::*;
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
@@ -12,49 +15,6 @@ use dracostem::image::LabelVolume;
 use dracostem::image::synth::{SphereParams, SynthParams, dome_tissue, sphere_tissue};
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr;
-
-/// A C image of `volume` (16-bit labels).
-fn image_of(volume: &LabelVolume) -> *mut dracostem_image {
-    let labels: Vec<u16> = (0..volume.len())
-        .map(|i| volume.data().get(i) as u16)
-        .collect();
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
-}
-
-/// Options with `key = value` pairs set.
-fn options(pairs: &[(&str, &str)]) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    unsafe {
-        assert_eq!(dracostem_options_new(&mut o), dracostem_status::Ok);
-        for (key, value) in pairs {
-            let (k, v) = (CString::new(*key).unwrap(), CString::new(*value).unwrap());
-            assert_eq!(
-                dracostem_options_set(o, k.as_ptr(), v.as_ptr()),
-                dracostem_status::Ok,
-                "{key} = {value}"
-            );
-        }
-    }
-    o
-}
 
 /// The analysed tissue of `volume`.
 fn tissue_of(volume: &LabelVolume) -> *mut dracostem_tissue {
@@ -631,38 +591,27 @@ fn layer_triangles_are_copied_with_a_size_query() {
             ),
             dracostem_status::InvalidArgument
         );
+        // A layer beyond 255 is named as given, not as a truncated byte.
+        assert_eq!(
+            dracostem_tissue_layer_triangles(
+                tissue,
+                257,
+                ptr::null(),
+                ptr::null_mut(),
+                0,
+                &mut count
+            ),
+            dracostem_status::InvalidArgument
+        );
+        let message = CStr::from_ptr(dracostem_tissue_last_error(tissue)).to_string_lossy();
+        assert!(message.contains("got 257"), "{message}");
         dracostem_tissue_free(tissue);
     }
 }
 
+/// (That every key has an effect is `tests/capi_option_effects.rs`.)
 #[test]
-fn pipeline_parameters_reach_the_steps_through_option_keys() {
-    let volume = small_dome();
-    let tissue = tissue_of(&volume);
-    let mesh_with = |pairs: &[(&str, &str)]| {
-        let opts = options(pairs);
-        let mut mesh = ptr::null_mut();
-        unsafe {
-            assert_eq!(
-                dracostem_tissue_mesh(tissue, opts, None, ptr::null_mut(), &mut mesh),
-                dracostem_status::Ok
-            );
-            let arrays = mesh_arrays(mesh);
-            dracostem_mesh_free(mesh);
-            dracostem_options_free(opts);
-            arrays
-        }
-    };
-    let reference = mesh_with(&[("method", "voronoi")]);
-    assert_eq!(
-        reference,
-        mesh_with(&[("method", "voronoi"), ("delaunay_z_scale", "1")])
-    );
-    // Without the corner constraint the dual vertices stay at their computed positions.
-    let free = mesh_with(&[("method", "voronoi"), ("corner_constraint", "false")]);
-    assert_eq!(free.1.len(), reference.1.len(), "same triangles");
-    assert_ne!(free.0, reference.0, "other vertex positions");
-    // Malformed values are refused and leave the options as they were.
+fn malformed_pipeline_option_values_are_refused() {
     let opts = options(&[]);
     unsafe {
         for (key, value) in [
@@ -679,6 +628,5 @@ fn pipeline_parameters_reach_the_steps_through_option_keys() {
             );
         }
         dracostem_options_free(opts);
-        dracostem_tissue_free(tissue);
     }
 }
