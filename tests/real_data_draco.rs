@@ -17,12 +17,42 @@ use draco_common::{Tissue, assert_mesh_valid, cell_2_adjacency, delaunay_hardnes
 use dracostem::draco::pipeline::{DracoOptions, DracoOutput, Method, Reconstruction, reconstruct};
 use dracostem::image::derive::epidermis_only;
 use dracostem::progress::Progress;
+use dracostem::quality::walls::wall_recall;
 
 fn tissue(relative: &str) -> Tissue {
     Tissue::load(&data_dir().join(relative))
 }
 
-fn check(relative: &str, stated_hardness: f64, meshed_cells: usize) {
+/// DRACO's figures asserted on an image (issue 8, point 4): the cell 2-adjacency and the
+/// wall recall (image walls of ≥ 1 µm² present in the mesh) at least these.
+struct Adjacency {
+    two: f64,
+    recall: f64,
+}
+
+/// Asserts DRACO's `out` reaches `wanted` on `tissue`.
+fn assert_adjacency(relative: &str, tissue: &Tissue, out: &DracoOutput, wanted: &Adjacency) {
+    let two = cell_2_adjacency(&out.mesh, &tissue.adjacency.corners);
+    let recall = wall_recall(
+        &out.mesh,
+        &tissue.adjacency.walls,
+        tissue.volume.background(),
+        1.0,
+    );
+    eprintln!(
+        "{relative}: DRACO cell 2-adjacency {two:.4}, wall recall {:.4} ({} of {} walls)",
+        recall.recall, recall.found, recall.image_walls
+    );
+    assert!(two >= wanted.two, "{relative}: cell 2-adjacency {two}");
+    assert!(
+        recall.recall >= wanted.recall,
+        "{relative}: wall recall {}, missing {:?}",
+        recall.recall,
+        recall.missing
+    );
+}
+
+fn check(relative: &str, stated_hardness: f64, meshed_cells: usize, wanted: &Adjacency) {
     let tissue = tissue(relative);
     let hardness = delaunay_hardness(&tissue);
     assert!(
@@ -40,6 +70,9 @@ fn check(relative: &str, stated_hardness: f64, meshed_cells: usize) {
         let meshed = assert_every_anchored_cell_meshed(relative, &tissue, &out);
         assert_eq!(meshed, meshed_cells, "{relative} {method:?}");
         jaccard.push(cell_2_adjacency(&out.mesh, &tissue.adjacency.corners));
+        if method == Method::Draco {
+            assert_adjacency(relative, &tissue, &out, wanted);
+        }
     }
     let (v, d) = (jaccard[0], jaccard[1]);
     eprintln!("{relative}: hardness {hardness:.4}, Voronoi-Star {v:.4}, DRACO-Star {d:.4}");
@@ -53,7 +86,16 @@ fn check(relative: &str, stated_hardness: f64, meshed_cells: usize) {
 #[test]
 fn seg_2_ok_draco_beats_voronoi() {
     // Every cell meshed (before the attachment of left-out cells: 580 of 581).
-    check("vplants/mars_alt_test/seg_2_ok.inr.gz", 0.74, 581);
+    // Cell 2-adjacency 0.985, wall recall 0.994 (before the pair term: 0.971, 0.991).
+    check(
+        "vplants/mars_alt_test/seg_2_ok.inr.gz",
+        0.74,
+        581,
+        &Adjacency {
+            two: 0.98,
+            recall: 0.993,
+        },
+    );
 }
 
 #[test]
@@ -63,6 +105,11 @@ fn p194_t2_draco_beats_voronoi() {
         0.68,
         // Before the attachment of left-out cells: 965; cell 311 has no corner.
         973,
+        // Cell 2-adjacency 0.94, wall recall 0.987 (before the pair term: 0.927, 0.980).
+        &Adjacency {
+            two: 0.935,
+            recall: 0.985,
+        },
     );
 }
 
@@ -113,11 +160,41 @@ fn meshed_cells(relative: &str, method: Method) -> usize {
 fn every_cell_of_the_crops_and_the_outer_layers_image_is_meshed() {
     for (relative, cells) in [
         ("derived/sample_ovule_label.inr.gz", 50),
-        ("derived/sample_patch_label.inr.gz", 103),
+        // 103 before the box corners anchored the attachment.
+        ("derived/sample_patch_label.inr.gz", 105),
         ("vplants/tissueshape_test/segmentation.inr.gz", 356),
     ] {
         let meshed = meshed_cells(relative, Method::Draco);
         assert_eq!(meshed, cells, "{relative}");
+    }
+}
+
+#[test]
+fn crops_draco_adjacency() {
+    // The estimator's reference is the analysis corners: the exterior pairs of the cells
+    // cut by the box (every cell of these tiled crops) count as extra, which bounds the
+    // cell 2-adjacency (ovule 0.74; 0.91 with the box corners in the reference).
+    // Before the pair term: ovule 0.699 / 0.975, patch 0.616 / 0.814.
+    for (relative, wanted) in [
+        (
+            "derived/sample_ovule_label.inr.gz",
+            Adjacency {
+                two: 0.73,
+                recall: 0.99,
+            },
+        ),
+        (
+            "derived/sample_patch_label.inr.gz",
+            Adjacency {
+                two: 0.69,
+                recall: 0.90,
+            },
+        ),
+    ] {
+        let tissue = tissue(relative);
+        let out = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none()).unwrap();
+        assert_mesh_valid(&out.mesh);
+        assert_adjacency(relative, &tissue, &out, &wanted);
     }
 }
 

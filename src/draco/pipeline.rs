@@ -25,13 +25,13 @@ use super::attach::{attach_missing_cells, unattached_reason};
 use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahedra_error};
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
-use super::optimize::{OptimizeOptions, OptimizeReport, optimize_with_corners};
+use super::optimize::{OptimizeOptions, OptimizeReport, PairTargets, optimize_with_targets};
 use super::sheet::{
     SheetComplex, SheetGrowth, SheetOptimizeReport, SheetReport, attach_cells, dualize_sheet,
     grow_sheet, is_sheet, optimize_sheet,
 };
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall};
+use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall, box_corners};
 use crate::complex::orient3d;
 use crate::geometry::delaunay::delaunay_3d;
 use crate::geometry::vec::{Vec3, norm, triangle_cross};
@@ -294,15 +294,27 @@ pub fn attach_cells_of(
     cells: &[CellStats],
     accept: &dyn Fn(u32, [u32; 3]) -> bool,
 ) -> Result<(AdjacencyComplex, usize)> {
+    let anchors = anchor_corners(input);
     let (attached, report) = attach_missing_cells(
         complex,
         cells,
         input.walls,
-        input.corners,
+        &anchors,
         input.volume.background(),
         accept,
     )?;
     Ok((attached, report.attached))
+}
+
+/// The corners that anchor the cells left out of a complex (`draco::attach`): the image
+/// corners of `input` and its box corners ([`box_corners`]: 3 cells meeting where the image
+/// box cuts the tissue, the outside standing for the exterior), so that a cell cut by the
+/// box with no inner corner is attached at the box, where the mesh closes it with the
+/// exterior.
+pub fn anchor_corners(input: DracoInput) -> Vec<Corner> {
+    let mut anchors = input.corners.to_vec();
+    anchors.extend(box_corners(input.volume, input.corners));
+    anchors
 }
 
 /// The carved Delaunay complex of the cell barycenters (the Voronoi-Star complex and the
@@ -334,9 +346,16 @@ pub fn optimize_step(
         seed: options.seed,
         ..options.optimize.clone()
     };
+    let pairs = image_pairs(input, optimize_options.pair_wall_area);
     let background = input.volume.background();
-    let (optimized, report) =
-        optimize_with_corners(complex, &corners, background, &optimize_options, progress)?;
+    let (optimized, report) = optimize_with_targets(
+        complex,
+        &corners,
+        &pairs,
+        background,
+        &optimize_options,
+        progress,
+    )?;
     let (cleaned, mut clean) = clean_boundary(&optimized)?;
     if cleaned.tetrahedra.is_empty() {
         return Err(no_tetrahedra_error("the optimization left no tetrahedron"));
@@ -344,6 +363,31 @@ pub fn optimize_step(
     let (attached, count) = attach_cells_of(&cleaned, input, input.cells, &|_, _| true)?;
     clean.attached_cells = count;
     Ok((attached, report, clean))
+}
+
+/// The image pairs of the pair term ([`OptimizeOptions::omega_pairs`]) besides the corner
+/// pairs: adjacent, the walls of `input` of at least `min_area` µm²; neutral, each cell of
+/// its box corners ([`box_corners`]) with the background: a cell cut by the image box is
+/// closed by the exterior there, which the image cannot see. Rewarding those (as adjacent)
+/// puts more cells of the tiled crops on the hull (ovule cell 2-adjacency 0.76 → 0.69);
+/// penalising them (as for other cells) pushes cells off it until cleaning drops them.
+pub fn image_pairs(input: DracoInput, min_area: f64) -> PairTargets {
+    let adjacent: Vec<[u32; 2]> = input
+        .walls
+        .iter()
+        .filter(|w| w.area >= min_area)
+        .map(|w| w.labels)
+        .collect();
+    let background = input.volume.background();
+    let mut neutral = Vec::new();
+    for c in box_corners(input.volume, input.corners) {
+        for l in c.labels.into_iter().filter(|&l| l != background) {
+            neutral.push([background.min(l), background.max(l)]);
+        }
+    }
+    neutral.sort_unstable();
+    neutral.dedup();
+    PairTargets { adjacent, neutral }
 }
 
 /// The L1–L2 tetrahedra complex of the layer reconstruction
@@ -609,6 +653,7 @@ pub fn unmeshed_cells(
     layers_only: bool,
 ) -> Vec<UnmeshedCell> {
     let background = input.volume.background();
+    let anchors = anchor_corners(input);
     let meshed = mesh.topology().cell_labels;
     let mut in_complex: Vec<u32> = complex.labels.clone();
     in_complex.sort_unstable();
@@ -631,8 +676,7 @@ pub fn unmeshed_cells(
             } else if layers_only && input.cell_layer(label).is_none_or(|l| l == 0) {
                 "not in L1 or L2 (the layer reconstruction meshes the two outer layers)".to_string()
             } else {
-                unattached_reason(label, complex, input.walls, input.corners, background)
-                    .to_string()
+                unattached_reason(label, complex, input.walls, &anchors, background).to_string()
             },
         })
         .collect()

@@ -76,3 +76,13 @@ pub(crate) fn tet_key(t: [u32; 4]) -> u128 {
         | (u128::from(t[2]) << 32)
         | u128::from(t[3])
 }
+
+/// Unpacks [`tet_key`].
+pub(crate) fn tet_from_key(k: u128) -> [u32; 4] {
+    [
+        (k >> 96) as u32,
+        (k >> 64) as u32,
+        (k >> 32) as u32,
+        k as u32,
+    ]
+}

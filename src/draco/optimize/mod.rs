@@ -2,9 +2,10 @@
 //! adjacency tetrahedrization is closed with the exterior as a virtual cell, then
 //! improved by simulated annealing over edge removals (n → 2n − 4, 3→2 included) and
 //! 2→3 triangle flips, with the energy
-//! E = ω_image·E_image + ω_adjacency·E_prior + ω_geometry·E_geometry
-//! (image 4-tuples matched, neighbour-count prior, tetrahedron shape), and finally opened
-//! again and cleaned.
+//! E = ω_image·E_image + ω_adjacency·E_prior + ω_geometry·E_geometry + ω_pairs·E_pairs
+//! (image 4-tuples matched, neighbour-count prior, tetrahedron shape, and — not in the
+//! reference — edges that are not image adjacencies minus edges that are, the pairs the
+//! cell 2-adjacency and the wall recall compare), and finally opened again and cleaned.
 //!
 //! Determinism: candidate energies are computed in parallel but collected in the order
 //! of the sorted candidates; the acceptance loop and its random draws (one
@@ -39,6 +40,20 @@ pub struct OptimizeOptions {
     pub omega_geometry: f64,
     /// Weight of the neighbour-count prior. Reference: 0.01.
     pub omega_adjacency: f64,
+    /// Weight of the pair term (not in the reference): each edge of the complex costs
+    /// +1 unless its two cells are adjacent in the image (a label pair of an image corner,
+    /// or of an image wall handed to [`optimize_with_targets`]), which gain −1, or a
+    /// neutral pair there (0); a 2→3 flip
+    /// that creates such an edge pays no bias (the reference's +1 against new
+    /// adjacencies). The image term counts 4-tuples; this one counts the pairs that the
+    /// cell 2-adjacency and the wall recall compare. Default 40 (measured on p194-t2 and
+    /// seg_2_ok: the cell 2-adjacency grows from 10 to 40 and is the same at 80); 0 gives
+    /// the reference energy.
+    pub omega_pairs: f64,
+    /// The image walls of at least this area (µm²) are image pairs of the pair term
+    /// (their label pairs are added to those of the corners by
+    /// [`crate::draco::pipeline::optimize_step`]). Default 1, the wall recall's threshold.
+    pub pair_wall_area: f64,
     /// Initial temperature of each annealing cycle. Reference: 2.5.
     pub initial_temperature: f64,
     /// Cooling factor applied before each step. Reference: 0.86.
@@ -76,6 +91,8 @@ impl Default for OptimizeOptions {
             omega_image: 10.0,
             omega_geometry: 0.1,
             omega_adjacency: 0.01,
+            omega_pairs: 40.0,
+            pair_wall_area: 1.0,
             initial_temperature: 2.5,
             lambda: 0.86,
             minimal_temperature: 0.25,
@@ -97,6 +114,8 @@ impl OptimizeOptions {
             self.omega_image,
             self.omega_geometry,
             self.omega_adjacency,
+            self.omega_pairs,
+            self.pair_wall_area,
             self.initial_temperature,
             self.lambda,
             self.minimal_temperature,
@@ -106,6 +125,11 @@ impl OptimizeOptions {
         ];
         if finite.iter().any(|x| !x.is_finite()) {
             return Err(Error::invalid("optimize: every option must be finite"));
+        }
+        if self.omega_pairs < 0.0 || self.pair_wall_area < 0.0 {
+            return Err(Error::invalid(
+                "optimize: omega_pairs and pair_wall_area must be non-negative",
+            ));
         }
         if !(self.lambda > 0.0 && self.lambda < 1.0) {
             return Err(Error::invalid(format!(
@@ -171,6 +195,38 @@ pub fn optimize_with_corners(
     options: &OptimizeOptions,
     progress: &Progress,
 ) -> Result<(AdjacencyComplex, OptimizeReport)> {
+    optimize_with_targets(
+        complex,
+        corners,
+        &PairTargets::default(),
+        background,
+        options,
+        progress,
+    )
+}
+
+/// The label pairs of the pair term ([`OptimizeOptions::omega_pairs`]) besides those of
+/// the corners (the background label standing for the exterior).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PairTargets {
+    /// Adjacent in the image (e.g. the image walls): an edge with them gains −1.
+    pub adjacent: Vec<[u32; 2]>,
+    /// Neither rewarded nor penalised, unless also adjacent (e.g. a cell cut by the image
+    /// box with the exterior: the image cannot tell whether the mesh closes it there).
+    pub neutral: Vec<[u32; 2]>,
+}
+
+/// [`optimize_with_corners`] with more image pairs for the pair term: the label pairs of
+/// `corners` and `pairs.adjacent` are the image adjacencies the complex's edges are
+/// compared with, `pairs.neutral` count for nothing.
+pub fn optimize_with_targets(
+    complex: &AdjacencyComplex,
+    corners: &[[u32; 4]],
+    pairs: &PairTargets,
+    background: u32,
+    options: &OptimizeOptions,
+    progress: &Progress,
+) -> Result<(AdjacencyComplex, OptimizeReport)> {
     options.validate()?;
     validate_complex(complex)?;
     let mut report = OptimizeReport::default();
@@ -178,6 +234,7 @@ pub fn optimize_with_corners(
     let mut mesh = TetMesh::with_exterior(&complex.positions, &inner)
         .map_err(|e| Error::invalid(format!("optimize: input complex: {}", e.message)))?;
     let corner_set = corner_keys(complex, corners, background, mesh.ext);
+    let pair_set = pair_signs(&corner_set, complex, pairs, background, mesh.ext);
     report.corners = corner_set.len();
     report.matched_corners.0 = matched(&mesh, &corner_set);
     let triangulations: Vec<moves::RingTriangulations> = (0..=options.exhaustive_ring_size)
@@ -194,6 +251,7 @@ pub fn optimize_with_corners(
             let mut pass = Pass {
                 mesh: &mut mesh,
                 corners: &corner_set,
+                pairs: &pair_set,
                 options,
                 triangulations: &triangulations,
                 temperature,
@@ -280,6 +338,48 @@ fn corner_keys(
         .collect()
 }
 
+/// The sign of each vertex pair of the pair term, by [`edge_key`] (pairs absent: +1): −1
+/// for the pairs of the `corners` keys and `pairs.adjacent`, 0 for the other
+/// `pairs.neutral`, over the labels in the complex (`background` as `ext`).
+fn pair_signs(
+    corners: &FxSet<u128>,
+    complex: &AdjacencyComplex,
+    pairs: &PairTargets,
+    background: u32,
+    ext: u32,
+) -> FxMap<u64, f64> {
+    let index: FxMap<u32, u32> = complex
+        .labels
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| (l, i as u32))
+        .collect();
+    let vertex = |l: u32| {
+        if l == background {
+            Some(ext)
+        } else {
+            index.get(&l).copied()
+        }
+    };
+    let key = |p: &[u32; 2]| {
+        let (a, b) = (vertex(p[0])?, vertex(p[1])?);
+        (a != b).then(|| edge_key([a.min(b), a.max(b)]))
+    };
+    let mut out: FxMap<u64, f64> = FxMap::default();
+    for k in pairs.neutral.iter().filter_map(key) {
+        out.insert(k, 0.0);
+    }
+    for k in pairs.adjacent.iter().filter_map(key) {
+        out.insert(k, -1.0);
+    }
+    for &c in corners {
+        for e in tetmesh::edges(hash::tet_from_key(c)) {
+            out.insert(edge_key(e), -1.0);
+        }
+    }
+    out
+}
+
 fn matched(mesh: &TetMesh, corners: &FxSet<u128>) -> usize {
     mesh.all_tets()
         .into_iter()
@@ -291,6 +391,7 @@ fn matched(mesh: &TetMesh, corners: &FxSet<u128>) -> usize {
 struct Pass<'a> {
     mesh: &'a mut TetMesh,
     corners: &'a FxSet<u128>,
+    pairs: &'a FxMap<u64, f64>,
     options: &'a OptimizeOptions,
     triangulations: &'a [moves::RingTriangulations],
     temperature: f64,
@@ -311,6 +412,7 @@ impl Pass<'_> {
             options: self.options,
             normals: &normals,
             triangulations: self.triangulations,
+            pairs: self.pairs,
         };
         let mesh: &TetMesh = self.mesh;
         let mut moves: Vec<Move> = candidates

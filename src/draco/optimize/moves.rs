@@ -5,7 +5,7 @@
 //! (reference §3.4).
 
 use super::OptimizeOptions;
-use super::hash::{FxSet, tet_key};
+use super::hash::{FxMap, FxSet, edge_key, tet_key};
 use super::tetmesh::{TetMesh, edges, faces, sort2, sorted4};
 use crate::complex::orient3d;
 use crate::geometry::vec::{
@@ -53,6 +53,30 @@ pub(crate) struct EnergyContext<'a> {
     pub normals: &'a [Vec3],
     /// Triangulations of a polygon with `n` vertices, for `n` up to the exhaustive size.
     pub triangulations: &'a [RingTriangulations],
+    /// The sign of each vertex pair in the pair term by [`edge_key`] (the exterior as
+    /// `mesh.ext`): −1 for image adjacencies, 0 for neutral pairs, absent +1.
+    pub pairs: &'a FxMap<u64, f64>,
+}
+
+impl EnergyContext<'_> {
+    /// The pair-term sign of edge `e`: −1 for an image pair, 0 for a neutral one, +1
+    /// otherwise.
+    pub(crate) fn pair_sign(&self, e: [u32; 2]) -> f64 {
+        self.pairs.get(&edge_key(e)).copied().unwrap_or(1.0)
+    }
+
+    /// ω_pairs·ΔP: each created edge counts its [`EnergyContext::pair_sign`], each removed
+    /// edge the opposite (the complex's edges are its cell adjacencies, the pairs the cell
+    /// 2-adjacency compares).
+    pub(crate) fn pair_delta(&self, removed: &[[u32; 2]], created: &[[u32; 2]]) -> f64 {
+        if self.options.omega_pairs == 0.0 {
+            return 0.0;
+        }
+        let sign = |e: &[u32; 2]| self.pair_sign(*e);
+        let delta: f64 =
+            created.iter().map(sign).sum::<f64>() - removed.iter().map(sign).sum::<f64>();
+        self.options.omega_pairs * delta
+    }
 }
 
 /// Shape figures of a tetrahedron: |volume|, longest edge, eccentricity
@@ -376,7 +400,7 @@ pub(crate) fn evaluate_edge_removal(
         if !volumes_match(&old, &fig, options.volume_tolerance) {
             continue;
         }
-        let delta_local = fig.delta_from(&old, 0.0, options);
+        let delta_local = fig.delta_from(&old, 0.0, options) + ctx.pair_delta(&[e], &created);
         let delta_energy =
             delta_local + options.omega_adjacency * prior_delta(mesh, options, &[e], &created);
         if best.as_ref().is_none_or(|b| delta_energy < b.0) {
@@ -403,7 +427,8 @@ pub(crate) fn evaluate_edge_removal(
 
 /// Evaluates the 2→3 flip of triangle `f` (apexes d, e → tetrahedra (a,b,d,e),
 /// (a,c,d,e), (b,c,d,e)). Flippable when the volumes match or an apex is the exterior.
-/// ΔI carries the reference's +1 bias against creating adjacencies.
+/// ΔI carries the reference's +1 bias against creating adjacencies, waived with the pair
+/// term when the created edge is an image pair.
 pub(crate) fn evaluate_triangle_flip(
     mesh: &TetMesh,
     ctx: &EnergyContext,
@@ -442,8 +467,13 @@ pub(crate) fn evaluate_triangle_flip(
     if e != ext && !volumes_match(&old, &fig, options.volume_tolerance) {
         return None;
     }
-    let delta_local = fig.delta_from(&old, 1.0, options);
     let created = vec![[d, e]];
+    let bias = if options.omega_pairs != 0.0 && ctx.pair_sign([d, e]) < 0.0 {
+        0.0
+    } else {
+        1.0
+    };
+    let delta_local = fig.delta_from(&old, bias, options) + ctx.pair_delta(&[], &created);
     let delta_energy =
         delta_local + options.omega_adjacency * prior_delta(mesh, options, &[], &created);
     Some(Move {

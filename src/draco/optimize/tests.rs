@@ -62,6 +62,7 @@ fn two_three_flip_and_back_preserve_validity_and_volume() {
         options: &options,
         normals: &normals,
         triangulations: &triangulations,
+        pairs: &FxMap::default(),
     };
     let flip = moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2]).expect("flippable");
     assert_eq!(flip.new.len(), 3);
@@ -101,6 +102,7 @@ fn non_convex_configuration_is_not_flippable() {
         options: &options,
         normals: &normals,
         triangulations: &triangulations,
+        pairs: &FxMap::default(),
     };
     assert!(moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2]).is_none());
 }
@@ -127,6 +129,7 @@ fn edge_removal_of_a_ring_of_five_preserves_volume() {
         options: &options,
         normals: &normals,
         triangulations: &triangulations,
+        pairs: &FxMap::default(),
     };
     let m = moves::evaluate_edge_removal(&mesh, &ctx, [0, 1]).expect("removable");
     assert_eq!(m.new.len(), 6);
@@ -176,6 +179,57 @@ fn octahedron() -> (AdjacencyComplex, Vec<[u32; 4]>) {
         [1, 2, 5, 7],
     ];
     (complex, targets)
+}
+
+/// Label pairs of 4-tuples.
+fn pairs_of(tuples: &[[u32; 4]]) -> Vec<[u32; 2]> {
+    let mut out: Vec<[u32; 2]> = tuples
+        .iter()
+        .flat_map(|t| tetmesh::edges(sorted4(*t)))
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+#[test]
+fn pair_term_alone_picks_the_diagonal_of_the_image_pairs() {
+    // No corner target: only the image pairs tell the diagonal (3, 5) from (2, 4).
+    let (complex, targets) = octahedron();
+    let options = OptimizeOptions {
+        initial_temperature: 0.1,
+        lambda: 0.9,
+        minimal_temperature: 0.09,
+        cycles: 1,
+        ..test_options()
+    };
+    let labels = |c: &AdjacencyComplex| -> Vec<[u32; 4]> {
+        let mut l: Vec<[u32; 4]> = c
+            .tetrahedra
+            .iter()
+            .map(|t| sorted4(t.map(|v| c.labels[v as usize])))
+            .collect();
+        l.sort_unstable();
+        l
+    };
+    let run = |pairs: &[[u32; 2]], options: &OptimizeOptions| {
+        let targets = PairTargets {
+            adjacent: pairs.to_vec(),
+            neutral: Vec::new(),
+        };
+        optimize_with_targets(&complex, &[], &targets, 1, options, &Progress::none())
+            .unwrap()
+            .0
+    };
+    let flipped = run(&pairs_of(&targets), &options);
+    assert_eq!(
+        labels(&flipped),
+        vec![[2, 3, 5, 6], [2, 3, 5, 7], [3, 4, 5, 6], [3, 4, 5, 7]]
+    );
+    let mut start_tuples: Vec<[u32; 4]> = labels(&complex);
+    start_tuples.extend(targets.iter().filter(|t| t[0] == 1));
+    let kept = run(&pairs_of(&start_tuples), &options);
+    assert_eq!(labels(&kept), labels(&complex));
 }
 
 #[test]
@@ -276,6 +330,7 @@ fn twelve_cell_sphere_recovers_twelve_neighbours_of_the_centre() {
         options: &options,
         normals: &normals,
         triangulations: &triangulations,
+        pairs: &FxMap::default(),
     };
     let detach = moves::evaluate_edge_removal(&mesh, &ctx, [0, centre]).expect("removable");
     apply(&mut mesh, &detach);
