@@ -1,7 +1,8 @@
 //! Voronoi-Star and DRACO-Star on real meristem segmentations of `$DRACOSTEM_DATA` (default
 //! `../shared/data`; fails when missing): the plain Delaunay of the barycenters recovers the
 //! stated share of the image adjacencies (p194-t2 ≈ 0.68, seg_2_ok ≈ 0.74), both meshes pass
-//! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90. Every
+//! the invariants, and DRACO's cell 2-adjacency is above Voronoi's and at least 0.90; DRACO's
+//! cell 2-adjacency and wall recall reach the stated figures (issue 8, point 4). Every
 //! cell with an image corner is meshed (p194-t2, seg_2_ok, the PlantSeg ovule crop, the
 //! 3D U-Net patch, the MARS-ALT outer-layers image); the cells without one are listed with
 //! the reason. The epidermis-only derivative of p194-t2 is reconstructed as a sheet with
