@@ -5,7 +5,8 @@
 //! split by kind (with the background, between cells cut by the image box, between other
 //! cells), and the missing walls by area.
 //!
-//! Usage: `cargo run --release --example adjacency_bench -- [IMAGE...] [--seed N]` (default:
+//! Usage: `cargo run --release --example adjacency_bench -- [IMAGE...] [--seed N]
+//! [--omega-pairs W]` (default:
 //! p194-t2, seg_2_ok, the PlantSeg ovule crop and the 3D U-Net patch of `$DRACOSTEM_DATA`).
 
 #[path = "../tests/draco_common/mod.rs"]
@@ -66,24 +67,30 @@ fn main() {
         seed = args[i + 1].parse().expect("--seed N");
         args.drain(i..i + 2);
     }
+    let mut omega_pairs = DracoOptions::default().optimize.omega_pairs;
+    if let Some(i) = args.iter().position(|a| a == "--omega-pairs") {
+        omega_pairs = args[i + 1].parse().expect("--omega-pairs W");
+        args.drain(i..i + 2);
+    }
     let images: Vec<std::path::PathBuf> = if args.is_empty() {
         DEFAULT_IMAGES.iter().map(|r| data_dir().join(r)).collect()
     } else {
         args.iter().map(Into::into).collect()
     };
     for path in images {
-        profile(&path, seed);
+        profile(&path, seed, omega_pairs);
     }
 }
 
-fn profile(path: &std::path::Path, seed: u64) {
+fn profile(path: &std::path::Path, seed: u64, omega_pairs: f64) {
     let tissue = Tissue::load(path);
     let name = path.file_name().unwrap().to_string_lossy().to_string();
-    let options = DracoOptions {
+    let mut options = DracoOptions {
         method: Method::Draco,
         seed,
         ..DracoOptions::default()
     };
+    options.optimize.omega_pairs = omega_pairs;
     let start = Instant::now();
     let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
     let total = start.elapsed().as_secs_f64();
@@ -93,11 +100,12 @@ fn profile(path: &std::path::Path, seed: u64) {
     let two = cell_2_adjacency(mesh, &adjacency.corners);
     let recall = wall_recall(mesh, &adjacency.walls, background, 1.0);
     let report = out.optimize_report.clone().unwrap_or_default();
+    let crossings = dracostem::mesh::intersections::crossing_triangle_pairs(mesh).len();
     let mut with_box = adjacency.corners.clone();
     with_box.extend(box_corners(&tissue.volume, &adjacency.corners));
     let two_box = cell_2_adjacency(mesh, &with_box);
     println!(
-        "{name}: cells {}/{}, cell 2-adjacency {two:.4} (box corners included {two_box:.4}), wall recall {:.4} ({}/{}), optimize {:.2} s (total {total:.2} s), corners matched {} → {} of {}",
+        "{name}: crossing triangle pairs {crossings}, cells {}/{}, cell 2-adjacency {two:.4} (box corners included {two_box:.4}), wall recall {:.4} ({}/{}), optimize {:.2} s (total {total:.2} s), corners matched {} → {} of {}",
         mesh.topology().cell_labels.len(),
         adjacency.cells.len(),
         recall.recall,
