@@ -166,7 +166,7 @@ fn generated_epidermis_only_dome_meshes_every_cell_and_draco_beats_voronoi() {
 }
 
 #[test]
-fn sheet_reconstruction_is_the_same_with_one_or_two_threads() {
+fn sheet_reconstruction_is_the_same_with_1_2_and_4_threads() {
     let tissue = generated_epidermis();
     let with_threads = |n: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -175,5 +175,11 @@ fn sheet_reconstruction_is_the_same_with_one_or_two_threads() {
             .unwrap()
             .install(|| mesh(&tissue, Method::Draco).mesh)
     };
-    assert_eq!(with_threads(1), with_threads(2));
+    let one = with_threads(1);
+    for n in [2, 4] {
+        assert!(
+            with_threads(n) == one,
+            "sheet mesh at {n} threads differs from 1 thread"
+        );
+    }
 }

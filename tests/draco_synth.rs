@@ -1,7 +1,7 @@
 //! DRACO on the library's own generated tissues (`image::synth`): the hard dome is as hard
 //! for the plain Delaunay of barycenters as real meristems (p194-t2 0.68, seg_2_ok 0.74),
-//! Voronoi-Star stays below 0.80, DRACO-Star beats it and reaches 0.90, and the result does
-//! not depend on the thread count.
+//! Voronoi-Star stays below 0.80, DRACO-Star beats it and reaches 0.90 (the thread-count
+//! independence is in `tests/determinism.rs`).
 
 mod draco_common;
 
@@ -49,25 +49,6 @@ fn hard_synthetic_dome_is_as_hard_as_real_meristems_and_draco_recovers_it() {
     assert!(v < 0.80, "Voronoi-Star cell 2-adjacency {v}");
     assert!(d > v, "DRACO {d} not above Voronoi {v}");
     assert!(d >= 0.90, "DRACO-Star cell 2-adjacency {d}");
-}
-
-#[test]
-fn draco_mesh_is_the_same_with_one_or_two_threads() {
-    let tissue = synth_tissue(&SynthParams {
-        seed: 4,
-        ..SynthParams::default()
-    });
-    let with_threads = |n: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| run(&tissue, Method::Draco))
-    };
-    let (one, two) = (with_threads(1), with_threads(2));
-    assert!(one.mesh.triangles.len() > 100);
-    assert_eq!(one.complex, two.complex);
-    assert_eq!(one.mesh, two.mesh);
 }
 
 #[test]

@@ -200,7 +200,7 @@ fn crossing_cell_pairs(mesh: &TissueMesh) -> Vec<[[u32; 2]; 2]> {
 }
 
 #[test]
-fn stem_is_the_same_with_one_or_two_threads() {
+fn stem_is_the_same_with_1_2_and_4_threads() {
     let tissue = synth_tissue(&SynthParams {
         seed: 3,
         ..SynthParams::default()
@@ -213,9 +213,14 @@ fn stem_is_the_same_with_one_or_two_threads() {
             .unwrap()
             .install(|| stem(&tissue, &draco, &StemOptions::default()).0)
     };
-    let (one, two) = (with_threads(1), with_threads(2));
+    let one = with_threads(1);
     assert!(one.triangles.len() > draco.triangles.len());
-    assert_eq!(one, two);
+    for n in [2, 4] {
+        assert!(
+            with_threads(n) == one,
+            "STEM at {n} threads differs from 1 thread"
+        );
+    }
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! 6-connected components per label, by run-based union-find: each row is cut into runs of
-//! equal labels; a run is united with the overlapping runs of the same label in the row
+//! equal labels (by the voxel pass itself, [`SlabRuns::push_run`], so the image is read
+//! once); a run is united with the overlapping runs of the same label in the row
 //! before it (y − 1) and the plane before it (z − 1). Slabs of planes are processed in
 //! parallel, then joined across slab boundaries; roots are counted per label.
 
 use super::hash::LabelMap;
+#[cfg(test)]
 use super::sample::{Sample, all_equal};
 use crate::progress::Progress;
 use crate::{Error, ErrorKind, Result};
@@ -11,7 +13,8 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Runs of one slab of planes, row after row.
-struct SlabRuns {
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub(crate) struct SlabRuns {
     /// Label of each run.
     labels: Vec<u32>,
     /// First x of each run (the run ends where the next run of the row starts, or at nx).
@@ -20,22 +23,60 @@ struct SlabRuns {
     row_offsets: Vec<usize>,
 }
 
+impl SlabRuns {
+    /// No run yet (the first row starts at offset 0).
+    pub fn new() -> Self {
+        SlabRuns {
+            labels: Vec::new(),
+            starts: Vec::new(),
+            row_offsets: vec![0],
+        }
+    }
+
+    /// Appends the next run of the current row.
+    #[inline]
+    pub fn push_run(&mut self, label: u32, start: usize) {
+        self.labels.push(label);
+        self.starts.push(start as u32);
+    }
+
+    /// Ends the current row.
+    pub fn end_row(&mut self) {
+        self.row_offsets.push(self.labels.len());
+    }
+}
+
 /// Number of 6-connected components of every label present, sorted by label.
 /// `slabs` are consecutive plane ranges covering the volume.
+#[cfg(test)]
 pub(crate) fn count_components<T: Sample>(
     data: &[T],
     shape: [usize; 3],
     slabs: &[(usize, usize)],
     progress: &Progress,
 ) -> Result<Vec<(u32, u32)>> {
+    let runs: Vec<SlabRuns> = slabs
+        .iter()
+        .map(|&(z0, z1)| slab_runs(data, shape, z0, z1))
+        .collect();
+    count_components_of_runs(runs, shape, progress)
+}
+
+/// The component counts from the runs of each slab (consecutive plane ranges covering
+/// the volume, in order), as the voxel pass collected them.
+pub(crate) fn count_components_of_runs(
+    slab_runs: Vec<SlabRuns>,
+    shape: [usize; 3],
+    progress: &Progress,
+) -> Result<Vec<(u32, u32)>> {
     let done = AtomicUsize::new(0);
-    let local: Vec<(SlabRuns, Vec<u32>)> = slabs
-        .par_iter()
-        .map(|&(z0, z1)| {
-            let runs = slab_runs(data, shape, z0, z1);
+    let slabs = slab_runs.len();
+    let local: Vec<(SlabRuns, Vec<u32>)> = slab_runs
+        .into_par_iter()
+        .map(|runs| {
             let parent = unite_slab(&runs, shape);
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress.report("components", 0.9 * n as f64 / slabs.len() as f64)?;
+            progress.report("components", 0.9 * n as f64 / slabs as f64)?;
             Ok((runs, parent))
         })
         .collect::<Result<_>>()?;
@@ -80,7 +121,9 @@ pub(crate) fn count_components<T: Sample>(
     Ok(out)
 }
 
-/// Cuts the rows of planes `z0..z1` into runs.
+/// Cuts the rows of planes `z0..z1` into runs (the reference the voxel pass's runs are
+/// tested against).
+#[cfg(test)]
 fn slab_runs<T: Sample>(data: &[T], shape: [usize; 3], z0: usize, z1: usize) -> SlabRuns {
     let [nx, ny, _] = shape;
     let rows = (z1 - z0) * ny;
@@ -99,6 +142,7 @@ fn slab_runs<T: Sample>(data: &[T], shape: [usize; 3], z0: usize, z1: usize) -> 
 }
 
 /// Appends the runs of one row (fast path: 16 samples equal to the current label).
+#[cfg(test)]
 fn push_row_runs<T: Sample>(row: &[T], runs: &mut SlabRuns) {
     const W: usize = 16;
     let mut current = row[0];
@@ -224,6 +268,35 @@ mod tests {
             vec![(0, 1), (1, 2), (2, 3)],
         ] {
             assert_eq!(components(&data, shape, &slabs), vec![(2, 1), (3, 1)]);
+        }
+    }
+
+    #[test]
+    fn the_voxel_pass_cuts_the_same_runs() {
+        use crate::analysis::scan::{Grid, scan_slab};
+        let shape = [37, 5, 6];
+        let mut state = 7u64;
+        let data: Vec<u16> = (0..shape.iter().product::<usize>())
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                // Long stretches of one label with random breaks.
+                if (state >> 60) < 3 {
+                    (state >> 33) as u16 % 4
+                } else {
+                    (i / 9 % 3) as u16
+                }
+            })
+            .collect();
+        let grid = Grid { shape, margin: 1 };
+        for (z0, z1) in [(0, 6), (0, 2), (2, 5), (5, 6)] {
+            let (_, runs) = scan_slab(&data, grid, z0, z1, true);
+            assert_eq!(
+                runs.unwrap(),
+                slab_runs(&data, shape, z0, z1),
+                "slab {z0}..{z1}"
+            );
         }
     }
 

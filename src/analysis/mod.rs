@@ -70,6 +70,7 @@ pub use box_corners::box_corners;
 use crate::image::{LabelData, LabelVolume};
 use crate::progress::Progress;
 use crate::{Error, ErrorKind, Result};
+use components::SlabRuns;
 use rayon::prelude::*;
 use sample::Sample;
 use scan::{CubeSums, Grid, SlabSums};
@@ -276,15 +277,16 @@ fn analyze_samples<T: Sample>(
 
     let start = Instant::now();
     let done = AtomicUsize::new(0);
-    let parts: Vec<SlabSums> = slabs
+    let parts: Vec<(SlabSums, Option<SlabRuns>)> = slabs
         .par_iter()
         .map(|&(z0, z1)| {
-            let sums = scan::scan_slab(data, grid, z0, z1);
+            let part = scan::scan_slab(data, grid, z0, z1, options.components);
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress.report("image analysis", n as f64 / slabs.len() as f64)?;
-            Ok(sums)
+            Ok(part)
         })
         .collect::<Result<_>>()?;
+    let (parts, runs): (Vec<SlabSums>, Vec<Option<SlabRuns>>) = parts.into_iter().unzip();
     timings.push(("scan", start.elapsed().as_secs_f64()));
 
     let start = Instant::now();
@@ -295,7 +297,8 @@ fn analyze_samples<T: Sample>(
 
     if options.components {
         let start = Instant::now();
-        let counts = components::count_components(data, shape, &slabs, progress)?;
+        let runs: Vec<SlabRuns> = runs.into_iter().flatten().collect();
+        let counts = components::count_components_of_runs(runs, shape, progress)?;
         apply_components(&mut adjacency, &counts);
         timings.push(("components", start.elapsed().as_secs_f64()));
     }

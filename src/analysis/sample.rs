@@ -38,6 +38,7 @@ impl Sample for u32 {
 }
 
 /// Whether every sample of `samples` equals `value` (branch-free, vectorizable).
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn all_equal<T: Sample>(samples: &[T], value: T) -> bool {
     samples

@@ -3,15 +3,16 @@
 //! base voxel lies in the slab. All accumulators are integers, so merging slabs in any
 //! order gives the same result.
 //!
-//! Fast path: along a row, 15 consecutive cubes are tested at once for "all 16×4 samples
-//! equal" (the common case inside cells and the background); only mixed chunks are
-//! examined voxel by voxel.
+//! Fast path: along a row, a branch-free (vectorized) pass marks the mixed cubes (2 labels
+//! or more); chunks of 16 uniform cubes (the common case inside cells and the background)
+//! are skipped at once and only the mixed cubes are examined.
 
+use super::components::SlabRuns;
 use super::hash::LabelMap;
-use super::sample::{LabelTable, RowRun, Sample, all_equal};
+use super::sample::{LabelTable, RowRun, Sample};
 
-/// Cube positions tested at once by the uniform fast path (needs `CHUNK + 1` samples).
-const CHUNK: usize = 15;
+/// Cube positions tested at once by the uniform fast path.
+const CHUNK: usize = 16;
 
 /// Sums over the cubes where one label tuple occurs.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
@@ -130,14 +131,24 @@ struct FaceRun {
     count: u64,
 }
 
-/// Scans the rows of planes `z0..z1` (cubes based in those planes) of `data`.
-pub(crate) fn scan_slab<T: Sample>(data: &[T], grid: Grid, z0: usize, z1: usize) -> SlabSums {
+/// Scans the rows of planes `z0..z1` (cubes based in those planes) of `data`; with
+/// `runs`, also returns the label runs of every row (for the component count).
+pub(crate) fn scan_slab<T: Sample>(
+    data: &[T],
+    grid: Grid,
+    z0: usize,
+    z1: usize,
+    runs: bool,
+) -> (SlabSums, Option<SlabRuns>) {
     let mut scanner = Scanner {
         sums: SlabSums::new::<T>(),
         face_runs: [FaceRun::default(); 3],
         grid,
+        runs: runs.then(SlabRuns::new),
+        row_flags: (false, false),
     };
     let [nx, ny, nz] = grid.shape;
+    let mut mixed = vec![T::default(); nx - 1];
     let row = |j: usize, k: usize| &data[nx * (j + ny * k)..nx * (j + ny * k + 1)];
     for k in z0..z1 {
         for j in 0..ny {
@@ -145,55 +156,101 @@ pub(crate) fn scan_slab<T: Sample>(data: &[T], grid: Grid, z0: usize, z1: usize)
             let b = (j + 1 < ny).then(|| row(j + 1, k));
             let c = (k + 1 < nz).then(|| row(j, k + 1));
             let d = (j + 1 < ny && k + 1 < nz).then(|| row(j + 1, k + 1));
+            scanner.start_row(j, k);
             match (b, c, d) {
-                (Some(b), Some(c), Some(d)) => scanner.interior_row(a, b, c, d, j, k),
+                (Some(b), Some(c), Some(d)) => scanner.interior_row(a, b, c, d, j, k, &mut mixed),
                 _ => scanner.boundary_row(a, b, c, j, k),
+            }
+            if let Some(r) = &mut scanner.runs {
+                r.end_row();
             }
         }
     }
     scanner.flush_faces();
-    scanner.sums
+    (scanner.sums, scanner.runs)
 }
 
 struct Scanner {
     sums: SlabSums,
     face_runs: [FaceRun; 3],
     grid: Grid,
+    /// The row runs, when the components are counted.
+    runs: Option<SlabRuns>,
+    /// Whether the current row is within the margin / on an image face (y or z).
+    row_flags: (bool, bool),
 }
 
 impl Scanner {
     /// A row with rows above in y and z: walls, cubes and runs, with the fast path.
-    fn interior_row<T: Sample>(&mut self, a: &[T], b: &[T], c: &[T], d: &[T], j: usize, k: usize) {
+    ///
+    /// First, branch-free (vectorized), `mixed[p]` = the xor-or of cube p's samples with its
+    /// base sample (0 for a uniform cube); then chunks of [`CHUNK`] zeros are skipped and
+    /// only the mixed cubes are examined. Row runs change label only between voxels p and
+    /// p + 1 with `a[p] != a[p + 1]`, which makes cube p mixed, so the mixed cubes see every
+    /// run boundary.
+    #[allow(clippy::too_many_arguments)]
+    fn interior_row<T: Sample>(
+        &mut self,
+        a: &[T],
+        b: &[T],
+        c: &[T],
+        d: &[T],
+        j: usize,
+        k: usize,
+        mixed: &mut [T],
+    ) {
         let nx = a.len();
+        let cubes = nx - 1;
+        mixed_cubes(a, b, c, d, mixed);
+        let uniform = [T::default(); CHUNK];
         let mut run = self.start_run(a[0].to_u32(), 0, j, k);
-        let mut i = 0;
-        while i + CHUNK < nx {
-            let v = a[i];
-            let w = i..i + CHUNK + 1;
-            if all_equal(&a[w.clone()], v)
-                && all_equal(&b[w.clone()], v)
-                && all_equal(&c[w.clone()], v)
-                && all_equal(&d[w], v)
-            {
-                if run.label != v.to_u32() {
-                    self.end_run(&mut run, i);
-                    run = self.start_run(v.to_u32(), i, j, k);
-                }
-            } else {
-                for p in i..i + CHUNK {
-                    self.full_voxel(a, b, c, d, p, j, k, &mut run);
+        for (n, chunk) in mixed.chunks(CHUNK).enumerate() {
+            // Slice equality of integers is a memcmp: no per-sample branch.
+            if chunk != &uniform[..chunk.len()] {
+                for (q, &m) in chunk.iter().enumerate() {
+                    if m != T::default() {
+                        self.mixed_cube(a, b, c, d, n * CHUNK + q, j, k, &mut run);
+                    }
                 }
             }
-            i += CHUNK;
         }
-        for p in i..nx {
-            if p + 1 < nx {
-                self.full_voxel(a, b, c, d, p, j, k, &mut run);
-            } else {
-                self.edge_voxel(a, Some(b), Some(c), p, j, k, &mut run);
-            }
-        }
+        self.edge_voxel(a, Some(b), Some(c), cubes, j, k, &mut run);
         self.end_run(&mut run, nx);
+    }
+
+    /// The mixed cube based at voxel `p` of an interior row (`p + 1 < nx`), found by
+    /// [`mixed_mask`]: its 3 faces, the cube, and the run boundary between p and p + 1.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn mixed_cube<T: Sample>(
+        &mut self,
+        a: &[T],
+        b: &[T],
+        c: &[T],
+        d: &[T],
+        p: usize,
+        j: usize,
+        k: usize,
+        run: &mut RowRun,
+    ) {
+        let v = a[p];
+        let (ax, by, bx, cz) = (a[p + 1], b[p], b[p + 1], c[p]);
+        let (cx, dd, dx) = (c[p + 1], d[p], d[p + 1]);
+        if ax != v {
+            self.face(0, v.to_u32(), ax.to_u32());
+        }
+        if by != v {
+            self.face(1, v.to_u32(), by.to_u32());
+        }
+        if cz != v {
+            self.face(2, v.to_u32(), cz.to_u32());
+        }
+        let cube = [v, ax, by, bx, cz, cx, dd, dx].map(Sample::to_u32);
+        self.cube(cube, [p as u64, j as u64, k as u64]);
+        if ax != v {
+            self.end_run(run, p + 1);
+            *run = self.start_run(ax.to_u32(), p + 1, j, k);
+        }
     }
 
     /// A row on the last y row or the last z plane: faces toward existing rows, no cubes.
@@ -211,45 +268,6 @@ impl Scanner {
             self.edge_voxel(a, b, c, p, j, k, &mut run);
         }
         self.end_run(&mut run, nx);
-    }
-
-    /// Voxel `p` of an interior row with `p + 1 < nx`: run, 3 faces, cube.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn full_voxel<T: Sample>(
-        &mut self,
-        a: &[T],
-        b: &[T],
-        c: &[T],
-        d: &[T],
-        p: usize,
-        j: usize,
-        k: usize,
-        run: &mut RowRun,
-    ) {
-        let v = a[p];
-        if v.to_u32() != run.label {
-            self.end_run(run, p);
-            *run = self.start_run(v.to_u32(), p, j, k);
-        }
-        let (ax, by, bx, cz) = (a[p + 1], b[p], b[p + 1], c[p]);
-        let (cx, dd, dx) = (c[p + 1], d[p], d[p + 1]);
-        let mixed = (ax ^ v) | (by ^ v) | (bx ^ v) | (cz ^ v) | (cx ^ v) | (dd ^ v) | (dx ^ v);
-        if mixed == T::default() {
-            // The 3 faces of voxel p lie inside its cube: a uniform cube has none.
-            return;
-        }
-        if ax != v {
-            self.face(0, v.to_u32(), ax.to_u32());
-        }
-        if by != v {
-            self.face(1, v.to_u32(), by.to_u32());
-        }
-        if cz != v {
-            self.face(2, v.to_u32(), cz.to_u32());
-        }
-        let cube = [v, ax, by, bx, cz, cx, dd, dx].map(Sample::to_u32);
-        self.cube(cube, [p as u64, j as u64, k as u64]);
     }
 
     /// Voxel `p` with possibly missing neighbours: run and the faces that exist.
@@ -281,17 +299,25 @@ impl Scanner {
     }
 
     fn start_run(&self, label: u32, start: usize, j: usize, k: usize) -> RowRun {
-        let [_, ny, nz] = self.grid.shape;
-        let m = self.grid.margin;
         RowRun {
             label,
             start,
             end: start,
             j,
             k,
-            at_margin: j < m || j + m >= ny || k < m || k + m >= nz,
-            at_border: j == 0 || j + 1 == ny || k == 0 || k + 1 == nz,
+            at_margin: self.row_flags.0,
+            at_border: self.row_flags.1,
         }
+    }
+
+    /// Sets the margin and border flags of row (j, k) for its runs.
+    fn start_row(&mut self, j: usize, k: usize) {
+        let [_, ny, nz] = self.grid.shape;
+        let m = self.grid.margin;
+        self.row_flags = (
+            j < m || j + m >= ny || k < m || k + m >= nz,
+            j == 0 || j + 1 == ny || k == 0 || k + 1 == nz,
+        );
     }
 
     fn end_run(&mut self, run: &mut RowRun, end: usize) {
@@ -301,6 +327,9 @@ impl Scanner {
         run.at_margin |= run.start < m || end + m > nx;
         run.at_border |= run.start == 0 || end == nx;
         self.sums.labels.add_run(run);
+        if let Some(r) = &mut self.runs {
+            r.push_run(run.label, run.start);
+        }
     }
 
     /// One voxel face between labels `u != v`, normal to `axis`.
@@ -346,6 +375,29 @@ impl Scanner {
         self.sums.cube_label_counts[0] += 1;
         self.sums.cube_label_counts[n] += 1;
         record_subsets(&labels[..n], base, &mut self.sums);
+    }
+}
+
+/// `out[p]` (p < nx − 1 = `out.len()`) = the xor-or of the 7 other samples of the cube
+/// based at voxel p with `a[p]`, over rows `a` (its row), `b` (y + 1), `c` (z + 1), `d`
+/// (y + 1, z + 1): 0 exactly for a uniform cube. Equal-length slices and no branch, so it
+/// vectorizes.
+#[inline(always)]
+fn mixed_cubes<T: Sample>(a: &[T], b: &[T], c: &[T], d: &[T], out: &mut [T]) {
+    let n = out.len();
+    let (a0, a1) = (&a[..n], &a[1..=n]);
+    let (b0, b1) = (&b[..n], &b[1..=n]);
+    let (c0, c1) = (&c[..n], &c[1..=n]);
+    let (d0, d1) = (&d[..n], &d[1..=n]);
+    for p in 0..n {
+        let v = a0[p];
+        out[p] = (a1[p] ^ v)
+            | (b0[p] ^ v)
+            | (b1[p] ^ v)
+            | (c0[p] ^ v)
+            | (c1[p] ^ v)
+            | (d0[p] ^ v)
+            | (d1[p] ^ v);
     }
 }
 

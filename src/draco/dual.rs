@@ -40,6 +40,7 @@
 //! 265 → 0, the hard synthetic dome 755 → 4, with the mean of the ten quality estimators
 //! unchanged (p194-t2 0.835 → 0.836) and the image accuracy 1–3 points lower.
 
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 use super::AdjacencyComplex;
@@ -213,7 +214,7 @@ fn dual_positions(
 ) -> Vec<Vec3> {
     closed
         .tetrahedra
-        .iter()
+        .par_iter()
         .map(|t| {
             if t[3] != closed.exterior {
                 return tetra_dual_point(t.map(|v| positions[v as usize]), options.boundary_shrink);
@@ -279,7 +280,7 @@ pub(crate) fn vertex_labels(
 ) -> Vec<[u32; 4]> {
     closed
         .tetrahedra
-        .iter()
+        .par_iter()
         .map(|t| {
             let mut l = t.map(|v| {
                 if closed.is_exterior(v) {
@@ -380,6 +381,7 @@ pub(crate) fn dualize_closed(
     cell_complex.set_ids(3, ids)?;
     check_distinct_positions(&positions)?;
     let face_centres: Vec<Vec3> = (0..faces.len())
+        .into_par_iter()
         .map(|f| shape.centre(&positions, f))
         .collect();
     let apex_centred = shape.apex.iter().map(Option::is_some).collect();
@@ -467,15 +469,22 @@ impl DualShape<'_> {
     /// interfaces; the exterior's entry is meaningless.
     fn cell_volumes(&self, positions: &[Vec3]) -> Vec<f64> {
         let cells = self.face_edges.iter().flatten().max().map_or(0, |&m| m + 1);
+        // Per interface in parallel, summed per cell in interface order (deterministic).
+        let per_face: Vec<f64> = (0..self.faces.len())
+            .into_par_iter()
+            .map(|f| {
+                let (cycle, centre) = (&self.faces[f], self.centre(positions, f));
+                (0..cycle.len())
+                    .map(|k| {
+                        let p = positions[cycle[k] as usize];
+                        let q = positions[cycle[(k + 1) % cycle.len()] as usize];
+                        dot(centre, triangle_cross([0.0; 3], p, q))
+                    })
+                    .fold(0.0, |sum, x| sum + x)
+            })
+            .collect();
         let mut volumes = vec![0.0; cells as usize];
-        for (f, (cycle, &[a, b])) in self.faces.iter().zip(self.face_edges).enumerate() {
-            let centre = self.centre(positions, f);
-            let mut six_v = 0.0;
-            for k in 0..cycle.len() {
-                let p = positions[cycle[k] as usize];
-                let q = positions[cycle[(k + 1) % cycle.len()] as usize];
-                six_v += dot(centre, triangle_cross([0.0; 3], p, q));
-            }
+        for (&six_v, &[a, b]) in per_face.iter().zip(self.face_edges) {
             volumes[a as usize] += six_v;
             volumes[b as usize] -= six_v;
         }
@@ -567,6 +576,7 @@ fn release_degenerate_corners(
 ) -> usize {
     let suspects = |positions: &[Vec3]| {
         let mut faces: Vec<usize> = (0..shape.faces.len())
+            .into_par_iter()
             .filter(|&f| shape.is_degenerate(positions, f))
             .collect();
         faces.extend(shape.faces_of_inverted_cells(positions));
@@ -626,7 +636,7 @@ fn wall_apexes(
         }
     }
     normals
-        .iter()
+        .par_iter()
         .zip(positions)
         .map(|(n, &x)| {
             let n = normalize((*n)?);
@@ -716,7 +726,7 @@ fn star_soup(positions: &[Vec3], shape: &DualShape) -> crate::mesh::TissueMesh {
 fn safe_positions(closed: &ClosedComplex, positions: &[Vec3]) -> Vec<Vec3> {
     closed
         .tetrahedra
-        .iter()
+        .par_iter()
         .map(|t| {
             let corners = t.iter().filter(|&&v| v != closed.exterior);
             centroid(corners.map(|&v| positions[v as usize]))

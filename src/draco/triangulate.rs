@@ -9,6 +9,7 @@
 //! its first cell into its second, so the triangles keep that order and
 //! `triangle_cells = face_cells` (see [`TissueMesh`]).
 
+use rayon::prelude::*;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use super::dual::{DualComplex, check_distinct_positions};
@@ -63,8 +64,18 @@ pub fn triangulate(dual: &DualComplex, method: InterfaceTriangulation) -> Result
 }
 
 /// The mesh with interface f star-triangulated where `star[f]`, else by constrained
-/// Delaunay when that succeeds; also returns which interfaces ended up as stars.
+/// Delaunay when that succeeds; also returns which interfaces ended up as stars. The
+/// interfaces are triangulated in parallel, then appended in interface order.
 fn build_mesh(dual: &DualComplex, star: &[bool]) -> (TissueMesh, Vec<bool>) {
+    let planar: Vec<Option<Vec<[u32; 3]>>> = (0..star.len())
+        .into_par_iter()
+        .map(|f| {
+            // The cycles hold dual vertices only, so the dual positions are the mesh's.
+            (!star[f])
+                .then(|| polygon_cdt(&dual.positions, &dual.face_cycle(f as u32)))
+                .flatten()
+        })
+        .collect();
     let mut mesh = TissueMesh {
         vertices: dual.positions.clone(),
         triangles: Vec::new(),
@@ -72,14 +83,8 @@ fn build_mesh(dual: &DualComplex, star: &[bool]) -> (TissueMesh, Vec<bool>) {
         exterior: dual.exterior,
     };
     let mut used_star = star.to_vec();
-    for f in 0..star.len() {
-        let cycle = dual.face_cycle(f as u32);
+    for (f, planar) in planar.into_iter().enumerate() {
         let cells = dual.face_cells[f];
-        let planar = if star[f] {
-            None
-        } else {
-            polygon_cdt(&mesh.vertices, &cycle)
-        };
         match planar {
             Some(triangles) => {
                 for t in triangles {
@@ -89,7 +94,12 @@ fn build_mesh(dual: &DualComplex, star: &[bool]) -> (TissueMesh, Vec<bool>) {
             }
             None => {
                 used_star[f] = true;
-                add_star(&mut mesh, &cycle, cells, dual.face_centres[f]);
+                add_star(
+                    &mut mesh,
+                    &dual.face_cycle(f as u32),
+                    cells,
+                    dual.face_centres[f],
+                );
             }
         }
     }
@@ -123,20 +133,29 @@ pub(crate) fn add_star(mesh: &mut TissueMesh, cycle: &[u32], cells: [u32; 2], ce
 }
 
 fn check_triangles(mesh: &TissueMesh) -> Result<()> {
-    for (i, t) in mesh.triangles.iter().enumerate() {
+    let area = |t: &[u32; 3]| {
         let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
-        if triangle_area(a, b, c) < MIN_TRIANGLE_AREA {
-            return Err(Error::new(
+        triangle_area(a, b, c)
+    };
+    // The first degenerate triangle, found in parallel.
+    match mesh
+        .triangles
+        .par_iter()
+        .position_first(|t| area(t) < MIN_TRIANGLE_AREA)
+    {
+        None => Ok(()),
+        Some(i) => {
+            let t = mesh.triangles[i];
+            Err(Error::new(
                 ErrorKind::Algorithm,
                 format!(
                     "triangle {i} {t:?} of cells {:?} is degenerate: {:?}",
                     mesh.triangle_cells[i],
-                    [a, b, c]
+                    t.map(|v| mesh.vertices[v as usize])
                 ),
-            ));
+            ))
         }
     }
-    Ok(())
 }
 
 /// Newell's normal of a closed polygon (robust for non-planar and non-convex polygons).

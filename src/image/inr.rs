@@ -293,22 +293,23 @@ fn read_samples<R: Read>(
         }
         2 => {
             let mut v = vec![0u16; count];
-            let conv = if be {
-                u16::from_be_bytes
+            // One call per byte order, so each conversion is inlined (a fn pointer is not).
+            if be {
+                fill_converted(stream, &mut v, u16::from_be_bytes)
             } else {
-                u16::from_le_bytes
-            };
-            fill_converted(stream, &mut v, conv).map_err(|(e, d)| truncated(e, d))?;
+                fill_converted(stream, &mut v, u16::from_le_bytes)
+            }
+            .map_err(|(e, d)| truncated(e, d))?;
             LabelData::U16(v)
         }
         _ => {
             let mut v = vec![0u32; count];
-            let conv = if be {
-                u32::from_be_bytes
+            if be {
+                fill_converted(stream, &mut v, u32::from_be_bytes)
             } else {
-                u32::from_le_bytes
-            };
-            fill_converted(stream, &mut v, conv).map_err(|(e, d)| truncated(e, d))?;
+                fill_converted(stream, &mut v, u32::from_le_bytes)
+            }
+            .map_err(|(e, d)| truncated(e, d))?;
             LabelData::U32(v)
         }
     };

@@ -343,16 +343,22 @@ impl LabelVolume {
         if bg == 0 {
             return;
         }
+        // Parallel chunks, each written only when it holds a 0 (counted first: a
+        // vectorized pass without branches; most images have no 0 at all).
+        fn merge<T: Copy + Default + PartialEq + Send + Sync>(v: &mut [T], bg: T) {
+            v.par_chunks_mut(SCAN_CHUNK).for_each(|chunk| {
+                if chunk.iter().filter(|&&x| x == T::default()).count() > 0 {
+                    chunk
+                        .iter_mut()
+                        .filter(|x| **x == T::default())
+                        .for_each(|x| *x = bg);
+                }
+            });
+        }
         match &mut self.data {
-            LabelData::U8(v) => v
-                .iter_mut()
-                .filter(|x| **x == 0)
-                .for_each(|x| *x = bg as u8),
-            LabelData::U16(v) => v
-                .iter_mut()
-                .filter(|x| **x == 0)
-                .for_each(|x| *x = bg as u16),
-            LabelData::U32(v) => v.iter_mut().filter(|x| **x == 0).for_each(|x| *x = bg),
+            LabelData::U8(v) => merge(v, bg as u8),
+            LabelData::U16(v) => merge(v, bg as u16),
+            LabelData::U32(v) => merge(v, bg),
         }
     }
 }

@@ -6,7 +6,13 @@
 //! so a query evaluates only a handful of sites. Ties go to the lowest site index, so the
 //! result is deterministic.
 
+use std::sync::OnceLock;
+
 /// A bucket grid over a box, answering "which site has the smallest power distance".
+///
+/// A bucket's candidate list is built at its first query (thread-safe, a pure function of
+/// the sites): the buckets never queried (the corners of the box around a dome, far from
+/// every site, where the ring search would visit most of the grid) cost nothing.
 #[derive(Debug, Clone)]
 pub struct PowerGrid {
     sites: Vec<[f64; 3]>,
@@ -14,7 +20,11 @@ pub struct PowerGrid {
     origin: [f64; 3],
     step: f64,
     dims: [usize; 3],
-    candidates: Vec<Vec<u32>>,
+    /// The sites whose clamped bucket is each bucket.
+    members: Vec<Vec<u32>>,
+    /// The largest weight.
+    w_max: f64,
+    candidates: Vec<OnceLock<Vec<u32>>>,
 }
 
 impl PowerGrid {
@@ -32,13 +42,13 @@ impl PowerGrid {
             origin: lo,
             step,
             dims,
+            members: Vec::new(),
+            w_max: weights.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             candidates: Vec::new(),
         };
-        let members = grid.bucket_members();
-        let w_max = weights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let count = dims[0] * dims[1] * dims[2];
-        grid.candidates = (0..count)
-            .map(|b| grid.candidates_of(grid.unflatten(b), &members, w_max))
+        grid.members = grid.bucket_members();
+        grid.candidates = (0..dims[0] * dims[1] * dims[2])
+            .map(|_| OnceLock::new())
             .collect();
         grid
     }
@@ -47,7 +57,9 @@ impl PowerGrid {
     pub fn nearest(&self, q: [f64; 3]) -> u32 {
         let b = self.flatten(self.bucket_of(q));
         let mut best = (f64::INFINITY, u32::MAX);
-        for &i in &self.candidates[b] {
+        let candidates = self.candidates[b]
+            .get_or_init(|| self.candidates_of(self.unflatten(b), &self.members, self.w_max));
+        for &i in candidates {
             let d = self.power(q, i as usize);
             if d < best.0 || (d == best.0 && i < best.1) {
                 best = (d, i);

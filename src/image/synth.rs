@@ -129,6 +129,26 @@ impl SynthParams {
         }
     }
 
+    /// A meristem-like tissue of about `cells` cells for benchmarks: the
+    /// [`SynthParams::meristem`] dome (cells of 4.2 µm with an L1 layer) sampled at
+    /// 0.35 µm, so that a cell is about 12 voxels across, with the image box scaled so that
+    /// the dome holds about `cells` cells (±15 %; the generated count is exact in
+    /// [`SynthTissue::seeds`]). 100,000 cells take about 4·10⁸ voxels (32-bit labels).
+    pub fn meristem_cells(cells: usize, seed: u64) -> Self {
+        /// Cells of [`SynthParams::meristem`] in its 160×160×128 box of 0.25 µm voxels.
+        const REFERENCE_CELLS: f64 = 350.0;
+        const VOXEL: f64 = 0.35;
+        let base = SynthParams::meristem(seed);
+        let scale = (cells.max(1) as f64 / REFERENCE_CELLS).cbrt() * base.voxel_size[0] / VOXEL;
+        SynthParams {
+            shape: base
+                .shape
+                .map(|n| ((n as f64 * scale).round() as usize).max(8)),
+            voxel_size: [VOXEL; 3],
+            ..base
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if self.shape.contains(&0) {
@@ -337,13 +357,7 @@ pub fn dome_tissue(params: &SynthParams) -> Result<SynthTissue> {
             };
         }
     });
-    assemble(
-        params.shape,
-        params.voxel_size,
-        &owner,
-        &positions,
-        &weights,
-    )
+    assemble(params.shape, params.voxel_size, owner, &positions, &weights)
 }
 
 /// Dart throwing on the sphere at depth `thickness`/2 under the dome surface (above its
@@ -462,11 +476,11 @@ fn label_rows(shape: [usize; 3], fill_row: impl Fn(usize, usize, &mut [u32]) + S
 }
 
 /// Relabels the seed owners consecutively from 2 (dropping seeds without voxels) and builds
-/// the volume (16-bit labels when they fit, else 32-bit).
+/// the volume (16-bit labels when they fit, else 32-bit, relabelled in place).
 fn assemble(
     shape: [usize; 3],
     voxel_size: [f64; 3],
-    owner: &[u32],
+    mut owner: Vec<u32>,
     positions: &[[f64; 3]],
     weights: &[f64],
 ) -> Result<SynthTissue> {
@@ -502,7 +516,8 @@ fn assemble(
     let data = if seeds.len() + 2 <= u16::MAX as usize {
         LabelData::U16(owner.par_iter().map(|&o| map(o) as u16).collect())
     } else {
-        LabelData::U32(owner.par_iter().map(|&o| map(o)).collect())
+        owner.par_iter_mut().for_each(|o| *o = map(*o));
+        LabelData::U32(owner)
     };
     let volume = LabelVolume::new(shape, voxel_size, SYNTH_BACKGROUND, data)?;
     Ok(SynthTissue { volume, seeds })
@@ -586,7 +601,7 @@ pub fn sphere_tissue(params: &SphereParams) -> Result<SynthTissue> {
         }
     });
     let weights = vec![0.0; points.len()];
-    assemble([size; 3], [voxel_size; 3], &owner, &points, &weights)
+    assemble([size; 3], [voxel_size; 3], owner, &points, &weights)
 }
 
 /// `count` unit vectors spread by 200 iterations of Coulomb repulsion with re-projection.
