@@ -52,7 +52,7 @@ time_cmd() { # median wall seconds of $runs runs of "$@"
     "$@" >/dev/null 2>&1 || return 1
     t1=$(date +%s.%N)
     echo "$t1 - $t0" | bc -l
-  done | median_of
+  done | median_of | xargs printf '%.3f'
 }
 
 has_vtk=0
@@ -67,6 +67,7 @@ echo
 summary=()
 for name in "${inputs[@]}"; do
   image=$(image_of "$name")
+  name=$(basename "$name" | sed 's/\.inr\(\.gz\)\{0,1\}$//; s/[^A-Za-z0-9_.-]/_/g')
   args=(--name "$name" --tsv)
   n=$runs
   if [[ $name == synth-* ]]; then
@@ -105,7 +106,8 @@ for name in "${inputs[@]}"; do
   summary+=("| $name | $load | $gz | $(result analysis) | $(result optimization) | $total | $peak | $nets | $nets_ratio | $cgal | $cgal_ratio |")
 done
 
-echo "## Summary (DRACO-STEM with quality, read to written file)"
+method="DRACO-STEM"; [ "${BENCH_STEM:-1}" = 0 ] && method="DRACO-Star"
+echo "## Summary ($method with quality, read to written file)"
 echo "| input | load s | gzip -dc s | analysis s | annealing s | end to end s | peak MiB | SurfaceNets3D s | ratio | CGAL IDRA s | ratio |"
 echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 printf '%s\n' "${summary[@]}"

@@ -138,17 +138,119 @@ pub(crate) fn vertex_distance(
     if points.is_empty() {
         return (0.0, f64::INFINITY);
     }
+    let grid = PointGrid::new(&points);
     let nearest: Vec<f64> = image_corners
         .par_iter()
-        .map(|c| {
-            points
-                .iter()
-                .map(|&p| distance(p, c.position))
-                .fold(f64::INFINITY, f64::min)
-        })
+        .map(|c| grid.nearest_distance(c.position))
         .collect();
     let mean = nearest.iter().sum::<f64>() / nearest.len() as f64;
     (scale / scale.max(mean), mean)
+}
+
+/// Points bucketed on a uniform grid (about one point per bucket, at most
+/// [`PointGrid::MAX_DIM`] per axis) for exact nearest-distance queries: the distance found
+/// is the minimum of `distance(p, q)` over all the points, the brute-force value bit for
+/// bit, searched ring by ring around the query's bucket.
+struct PointGrid<'a> {
+    points: &'a [Vec3],
+    lo: Vec3,
+    step: f64,
+    dims: [usize; 3],
+    /// Points of bucket b: `order[start[b]..start[b + 1]]`.
+    start: Vec<usize>,
+    order: Vec<u32>,
+}
+
+impl<'a> PointGrid<'a> {
+    const MAX_DIM: usize = 128;
+
+    fn new(points: &'a [Vec3]) -> Self {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in points {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let extent: Vec3 = std::array::from_fn(|a| (hi[a] - lo[a]).max(1e-9));
+        let volume = extent[0] * extent[1] * extent[2];
+        let step = (0..3)
+            .map(|a| extent[a] / Self::MAX_DIM as f64)
+            .fold((volume / points.len() as f64).cbrt(), f64::max);
+        let dims = extent.map(|e| ((e / step).ceil() as usize).clamp(1, Self::MAX_DIM));
+        let mut grid = PointGrid {
+            points,
+            lo,
+            step,
+            dims,
+            start: Vec::new(),
+            order: Vec::new(),
+        };
+        let buckets: Vec<usize> = points.iter().map(|&p| grid.flat(grid.bucket(p))).collect();
+        let mut start = vec![0usize; dims[0] * dims[1] * dims[2] + 1];
+        for &b in &buckets {
+            start[b + 1] += 1;
+        }
+        for b in 1..start.len() {
+            start[b] += start[b - 1];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; points.len()];
+        for (i, &b) in buckets.iter().enumerate() {
+            order[fill[b]] = i as u32;
+            fill[b] += 1;
+        }
+        grid.start = start;
+        grid.order = order;
+        grid
+    }
+
+    /// The bucket of `q`, clamped to the grid.
+    fn bucket(&self, q: Vec3) -> [usize; 3] {
+        std::array::from_fn(|a| {
+            let t = ((q[a] - self.lo[a]) / self.step).floor();
+            (t.max(0.0) as usize).min(self.dims[a] - 1)
+        })
+    }
+
+    fn flat(&self, b: [usize; 3]) -> usize {
+        b[0] + self.dims[0] * (b[1] + self.dims[1] * b[2])
+    }
+
+    /// The smallest distance from `q` to a point. After the buckets at Chebyshev index
+    /// distance ≤ k from q's (clamped) bucket, every other point is at least k·step away.
+    fn nearest_distance(&self, q: Vec3) -> f64 {
+        let b = self.bucket(q);
+        let mut best = f64::INFINITY;
+        let max_ring = self.dims.iter().copied().max().unwrap_or(1);
+        for k in 0..=max_ring {
+            self.for_ring(b, k, |bucket| {
+                for &i in &self.order[self.start[bucket]..self.start[bucket + 1]] {
+                    best = best.min(distance(self.points[i as usize], q));
+                }
+            });
+            if best <= k as f64 * self.step {
+                break;
+            }
+        }
+        best
+    }
+
+    /// Calls `f` on the flat index of every bucket at Chebyshev index distance `k` of `b`.
+    fn for_ring(&self, b: [usize; 3], k: usize, mut f: impl FnMut(usize)) {
+        let range = |a: usize| b[a].saturating_sub(k)..=(b[a] + k).min(self.dims[a] - 1);
+        for z in range(2) {
+            for y in range(1) {
+                let shell_yz = z.abs_diff(b[2]) == k || y.abs_diff(b[1]) == k;
+                for x in range(0) {
+                    if shell_yz || x.abs_diff(b[0]) == k {
+                        f(self.flat([x, y, z]));
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The label pairs of a set of 4-tuples.
@@ -223,4 +325,40 @@ pub(crate) fn cell_volume_error(
             values: errors.iter().map(|e| clamp01(1.0 - e)).collect(),
         },
     )
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::*;
+
+    #[test]
+    fn point_grid_finds_the_brute_force_nearest_distance() {
+        let mut state = 11u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Clustered points (most of the box empty) and queries inside and outside the box.
+        let points: Vec<Vec3> = (0..500)
+            .map(|i| {
+                let c = (i % 3) as f64 * 20.0;
+                [c + next(), c + 2.0 * next(), next() * 0.1]
+            })
+            .collect();
+        let grid = PointGrid::new(&points);
+        for _ in 0..300 {
+            let q = [
+                next() * 80.0 - 10.0,
+                next() * 80.0 - 10.0,
+                next() * 10.0 - 5.0,
+            ];
+            let brute = points
+                .iter()
+                .map(|&p| distance(p, q))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(grid.nearest_distance(q), brute, "query {q:?}");
+        }
+    }
 }
