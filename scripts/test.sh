@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing (Debian packages), builds, and runs every test:
 # cargo fmt --check, clippy, the Rust tests, then the CMake build and ctest (C/C++ API
-# tests, header hygiene, install-tree consumer, and the CGAL comparators when present).
+# tests, header hygiene, install-tree consumer, and the CGAL comparators when present),
+# then the fast C/C++ API programs under ASan+UBSan and valgrind (scripts/sanitize.sh).
 #
 # Environment:
 #   DRACOSTEM_DATA   real label images (default: ../shared/data beside the repository)
@@ -18,7 +19,8 @@ step() { printf '\n==> %s\n' "$*"; }
 
 # ---- system packages ---------------------------------------------------------------
 APT_PACKAGES=(cmake ninja-build g++ pkg-config libcgal-dev libgmp-dev libmpfr-dev
-              libboost-dev libeigen3-dev tetgen libtet1.5-dev libtiff-dev libopenmesh-dev)
+              libboost-dev libeigen3-dev tetgen libtet1.5-dev libtiff-dev libopenmesh-dev
+              valgrind)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
@@ -55,3 +57,7 @@ cmake -S . -B "$BUILD_DIR" "${GENERATOR[@]}" -DCMAKE_BUILD_TYPE=Release \
 cmake --build "$BUILD_DIR" -j2
 step "ctest"
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 --timeout 600
+
+# ---- sanitizers --------------------------------------------------------------------
+step "C/C++ API programs under ASan+UBSan and valgrind (scripts/sanitize.sh)"
+./scripts/sanitize.sh

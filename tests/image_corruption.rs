@@ -1,11 +1,19 @@
 //! Corrupted label files never panic and never load as a wrong image silently: a few hundred
-//! seeded mutations (truncations, byte flips, header edits) of small INR, INR.GZ and TIFF
-//! files written by the library, each loaded through `image::load`, which must either fail
-//! with an error or return a volume of the file's declared shape whose labels fit its
-//! sample width.
+//! seeded mutations (truncations, byte flips, overwritten runs) of small INR, INR.GZ and
+//! TIFF files written by the library, each loaded through `image::load`, with the outcome
+//! each mutation must have:
+//! - a truncated file of any format fails (Truncated or BadFormat);
+//! - plain INR: a byte flipped in the data section loads the same shape with exactly the
+//!   voxel holding that byte changed; a mutated header that loads announces exactly the
+//!   payload the file holds (the reader refuses missing and extra data);
+//! - INR.GZ: the gzip CRC catches changed data, so a mutated file that loads is the
+//!   original image (only the unchecked gzip header bytes can change without an error);
+//! - TIFF: a mutated file that loads has the original shape (every page is checked against
+//!   the first, and the page count against the ImageJ `images=`).
 
+use dracostem::ErrorKind;
 use dracostem::image::synth::{SynthParams, dome_tissue};
-use dracostem::image::{LoadOptions, inr, load, tiff};
+use dracostem::image::{LabelVolume, LoadOptions, inr, load, tiff};
 use dracostem::rng::Rng;
 use std::path::{Path, PathBuf};
 
@@ -15,28 +23,132 @@ fn temp_dir() -> PathBuf {
     dir
 }
 
-/// One mutation of `bytes`: truncate, flip a byte, or overwrite a run with random bytes.
-fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
-    let mut out = bytes.to_vec();
-    let at = |rng: &mut Rng, n: usize| (rng.uniform(0.0, n as f64) as usize).min(n - 1);
-    match at(rng, 3) {
-        0 => out.truncate(at(rng, bytes.len())),
-        1 => {
-            let i = at(rng, out.len());
-            out[i] ^= 1 << at(rng, 8);
-        }
-        _ => {
-            // Mostly in the first 300 bytes, where the headers are.
-            let start = at(rng, out.len().min(300));
-            for b in out.iter_mut().skip(start).take(1 + at(rng, 16)) {
-                *b = at(rng, 256) as u8;
-            }
-        }
-    }
-    out
+/// One mutation of a file.
+#[derive(Debug, Clone, Copy)]
+enum Mutation {
+    /// Keep the first `n` bytes (fewer than the file has).
+    Truncate(usize),
+    /// Flip bit `bit` of byte `at`.
+    Flip { at: usize, bit: u32 },
+    /// Overwrite up to 16 bytes from `start` with random bytes (mostly in the first 300
+    /// bytes, where the headers are).
+    Overwrite { start: usize, len: usize },
 }
 
-fn check_mutations(original: &Path, rounds: usize, seed: u64) {
+impl Mutation {
+    fn draw(len: usize, rng: &mut Rng) -> Mutation {
+        let below = |rng: &mut Rng, n: usize| rng.below(n as u64) as usize;
+        match below(rng, 3) {
+            0 => Mutation::Truncate(below(rng, len)),
+            1 => Mutation::Flip {
+                at: below(rng, len),
+                bit: below(rng, 8) as u32,
+            },
+            _ => Mutation::Overwrite {
+                start: below(rng, len.min(300)),
+                len: 1 + below(rng, 16),
+            },
+        }
+    }
+
+    fn apply(self, bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
+        let mut out = bytes.to_vec();
+        match self {
+            Mutation::Truncate(n) => out.truncate(n),
+            Mutation::Flip { at, bit } => out[at] ^= 1 << bit,
+            Mutation::Overwrite { start, len } => {
+                for b in out.iter_mut().skip(start).take(len) {
+                    *b = rng.below(256) as u8;
+                }
+            }
+        }
+        out
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Inr,
+    InrGz,
+    Tiff,
+}
+
+/// How many mutations of each outcome were seen, to show each expectation was exercised.
+#[derive(Debug, Default)]
+struct Tally {
+    truncations: usize,
+    data_flips: usize,
+    loaded: usize,
+    refused: usize,
+}
+
+/// The INR header length of the library's writer (one 256-byte block).
+const INR_HEADER: usize = 256;
+
+fn check_outcome(
+    kind: Kind,
+    mutation: Mutation,
+    mutated: &[u8],
+    original: &[u8],
+    reference: &LabelVolume,
+    result: dracostem::Result<LabelVolume>,
+    tally: &mut Tally,
+) {
+    let what = format!("{kind:?} {mutation:?}");
+    if mutated == original {
+        // An overwrite that wrote the same bytes, or a no-op: the image is the original.
+        assert_eq!(&result.expect(&what), reference, "{what}");
+        return;
+    }
+    if let Mutation::Truncate(_) = mutation {
+        tally.truncations += 1;
+        let e = result.expect_err(&what);
+        assert!(
+            matches!(e.kind, ErrorKind::Truncated | ErrorKind::BadFormat),
+            "{what}: {:?} {}",
+            e.kind,
+            e.message
+        );
+        return;
+    }
+    let bps = reference.data().bytes_per_sample();
+    match (kind, mutation, result) {
+        (Kind::Inr, Mutation::Flip { at, .. }, result) if at >= INR_HEADER => {
+            tally.data_flips += 1;
+            let v = result.unwrap_or_else(|e| panic!("{what}: {}", e.message));
+            assert_eq!(v.shape(), reference.shape(), "{what}");
+            let changed: Vec<usize> = (0..v.len())
+                .filter(|&i| v.data().get(i) != reference.data().get(i))
+                .collect();
+            // Label 0 merges into the background 1, so a flip to 0 of a label-1 sample
+            // shows no change; any other flip changes exactly that sample.
+            let sample = (at - INR_HEADER) / bps;
+            assert!(
+                changed == vec![sample] || changed.is_empty() && reference.data().get(sample) == 1,
+                "{what}: changed {changed:?}, expected [{sample}]"
+            );
+        }
+        (_, _, Err(e)) => {
+            tally.refused += 1;
+            assert!(!e.message.is_empty(), "{what}");
+        }
+        (Kind::Inr, _, Ok(v)) => {
+            tally.loaded += 1;
+            let payload = v.len() * v.data().bytes_per_sample();
+            assert_eq!(payload, mutated.len() - INR_HEADER, "{what}");
+        }
+        (Kind::InrGz, _, Ok(v)) => {
+            tally.loaded += 1;
+            assert_eq!(&v, reference, "{what}: a changed gzip stream loaded");
+        }
+        (Kind::Tiff, _, Ok(v)) => {
+            tally.loaded += 1;
+            assert_eq!(v.shape(), reference.shape(), "{what}");
+        }
+    }
+}
+
+fn check_mutations(original: &Path, kind: Kind, rounds: usize, seed: u64) -> Tally {
     let bytes = std::fs::read(original).unwrap();
     let reference = load(original, &LoadOptions::default()).unwrap();
     let mut rng = Rng::new(seed);
@@ -44,31 +156,18 @@ fn check_mutations(original: &Path, rounds: usize, seed: u64) {
         "mutated.{}",
         original.extension().unwrap().to_str().unwrap()
     ));
-    let (mut failed, mut loaded) = (0, 0);
+    let mut tally = Tally::default();
     for round in 0..rounds {
-        std::fs::write(&path, mutate(&bytes, &mut rng)).unwrap();
-        let result = std::panic::catch_unwind(|| load(&path, &LoadOptions::default()));
-        match result.unwrap_or_else(|_| panic!("{}: round {round} panicked", original.display())) {
-            Err(e) => {
-                assert!(!e.message.is_empty());
-                failed += 1;
-            }
-            Ok(v) => {
-                let max = v.max_representable_label();
-                assert!((0..v.len()).all(|i| v.data().get(i) <= max));
-                assert_eq!(v.len(), v.shape().iter().product::<usize>());
-                if v.shape() == reference.shape() {
-                    loaded += 1;
-                }
-            }
-        }
+        let mutation = Mutation::draw(bytes.len(), &mut rng);
+        let mutated = mutation.apply(&bytes, &mut rng);
+        std::fs::write(&path, &mutated).unwrap();
+        let result = std::panic::catch_unwind(|| load(&path, &LoadOptions::default()))
+            .unwrap_or_else(|_| panic!("{kind:?} round {round} ({mutation:?}) panicked"));
+        check_outcome(
+            kind, mutation, &mutated, &bytes, &reference, result, &mut tally,
+        );
     }
-    assert!(
-        failed > 0,
-        "{}: no mutation was refused",
-        original.display()
-    );
-    assert!(failed + loaded <= rounds);
+    tally
 }
 
 #[test]
@@ -82,15 +181,21 @@ fn mutated_inr_inr_gz_and_tiff_files_fail_cleanly() {
     .volume;
     let dir = temp_dir();
     let files = [
-        dir.join("tissue.inr"),
-        dir.join("tissue.inr.gz"),
-        dir.join("tissue.tif"),
+        (dir.join("tissue.inr"), Kind::Inr),
+        (dir.join("tissue.inr.gz"), Kind::InrGz),
+        (dir.join("tissue.tif"), Kind::Tiff),
     ];
-    inr::write_inr(&volume, &files[0]).unwrap();
-    inr::write_inr(&volume, &files[1]).unwrap();
-    tiff::write_tiff(&volume, &files[2]).unwrap();
-    for (seed, file) in files.iter().enumerate() {
-        check_mutations(file, 300, seed as u64 + 1);
+    inr::write_inr(&volume, &files[0].0).unwrap();
+    inr::write_inr(&volume, &files[1].0).unwrap();
+    tiff::write_tiff(&volume, &files[2].0).unwrap();
+    for (seed, (file, kind)) in files.iter().enumerate() {
+        let tally = check_mutations(file, *kind, 300, seed as u64 + 1);
+        eprintln!("{kind:?}: {tally:?}");
+        assert!(tally.truncations > 50, "{kind:?}: {tally:?}");
+        assert!(tally.refused > 0, "{kind:?}: {tally:?}");
+        if *kind == Kind::Inr {
+            assert!(tally.data_flips > 50, "{tally:?}");
+        }
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

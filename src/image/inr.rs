@@ -1,8 +1,11 @@
 //! INRIMAGE-4 (`.inr`) and gzip-compressed (`.inr.gz`) label images, the MARS-ALT /
 //! timagetk format: a text header (a multiple of 256 bytes, `#INRIMAGE-4#{` … `##}\n`)
 //! followed by the raw samples, x fastest. Reading streams the (possibly gzip-compressed)
-//! file: the header is parsed and the size checked against the memory limit before the
-//! label buffer is allocated, then the samples are decoded in 1 MiB chunks straight into it.
+//! file: the header is parsed and the size checked against the memory limit (and, for a
+//! plain file, against the file's length) before the label buffer is allocated, then the
+//! samples are decoded in 1 MiB chunks into a buffer that grows with the data read (so a
+//! small compressed file that lies about its size allocates little). Data beyond the
+//! announced samples is an error: the header's dimensions or sample width are wrong.
 
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
@@ -46,6 +49,7 @@ pub fn read_inr(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
         let header = read_header(&mut stream, path)?;
         let count = checked_count(&header, options, path)?;
         let data = read_samples(&mut stream, &header, count, path)?;
+        check_stream_end(&mut stream, &header, count, path)?;
         (header, data)
     } else {
         let file_len = std::fs::metadata(path)
@@ -258,7 +262,43 @@ fn check_raw_length(header: &InrHeader, count: usize, file_len: u64, path: &Path
             ),
         ));
     }
+    if available > payload {
+        return Err(trailing_data(header, count, path, "file"));
+    }
     Ok(())
+}
+
+/// For a gzip-compressed image, checks that the decompressed stream ends with the samples
+/// the header announces (a longer stream means the header's dimensions or sample width are
+/// wrong).
+fn check_stream_end<R: Read>(
+    stream: &mut R,
+    header: &InrHeader,
+    count: usize,
+    path: &Path,
+) -> Result<()> {
+    let mut byte = [0u8; 1];
+    match stream.read(&mut byte) {
+        Ok(0) => Ok(()),
+        Ok(_) => Err(trailing_data(header, count, path, "decompressed stream")),
+        Err(e) => Err(file::io_error(path, "reading the INR data", e)),
+    }
+}
+
+/// The error for data beyond the payload the header announces.
+fn trailing_data(header: &InrHeader, count: usize, path: &Path, what: &str) -> Error {
+    let [nx, ny, nz] = header.shape;
+    Error::new(
+        ErrorKind::BadFormat,
+        format!(
+            "{}: INR {what} holds more data than the header announces \
+             ({nx}x{ny}x{nz} samples of {} bytes = {} bytes after the {}-byte header)",
+            path.display(),
+            header.bytes_per_sample,
+            count * header.bytes_per_sample,
+            header.header_len
+        ),
+    )
 }
 
 /// Allocates the label buffer of `count` samples and fills it from `stream`.
@@ -286,58 +326,58 @@ fn read_samples<R: Read>(
     };
     let be = header.big_endian;
     let data = match header.bytes_per_sample {
-        1 => {
-            let mut v = vec![0u8; count];
-            fill_converted(stream, &mut v, |b: [u8; 1]| b[0]).map_err(|(e, d)| truncated(e, d))?;
-            LabelData::U8(v)
-        }
+        1 => LabelData::U8(
+            fill_converted(stream, count, |b: [u8; 1]| b[0]).map_err(|(e, d)| truncated(e, d))?,
+        ),
         2 => {
-            let mut v = vec![0u16; count];
             let conv = if be {
                 u16::from_be_bytes
             } else {
                 u16::from_le_bytes
             };
-            fill_converted(stream, &mut v, conv).map_err(|(e, d)| truncated(e, d))?;
-            LabelData::U16(v)
+            LabelData::U16(fill_converted(stream, count, conv).map_err(|(e, d)| truncated(e, d))?)
         }
         _ => {
-            let mut v = vec![0u32; count];
             let conv = if be {
                 u32::from_be_bytes
             } else {
                 u32::from_le_bytes
             };
-            fill_converted(stream, &mut v, conv).map_err(|(e, d)| truncated(e, d))?;
-            LabelData::U32(v)
+            LabelData::U32(fill_converted(stream, count, conv).map_err(|(e, d)| truncated(e, d))?)
         }
     };
     Ok(data)
 }
 
-/// Fills `out` with samples of `N` bytes decoded by `convert`, reading `stream` in chunks of
-/// at most [`CHUNK_BYTES`]. On error, returns it with the byte offset reached.
+/// Reads `count` samples of `N` bytes decoded by `convert` from `stream`, in chunks of at
+/// most [`CHUNK_BYTES`]. The buffer grows with the data actually read (doubling, never past
+/// `count`), so a compressed stream shorter than its header announces allocates no more
+/// than about twice what it holds. On error, returns it with the byte offset reached.
 fn fill_converted<R: Read, T, const N: usize>(
     stream: &mut R,
-    out: &mut [T],
+    count: usize,
     convert: impl Fn([u8; N]) -> T,
-) -> std::result::Result<(), (std::io::Error, usize)> {
+) -> std::result::Result<Vec<T>, (std::io::Error, usize)> {
     let per_chunk = CHUNK_BYTES / N;
-    let mut buf = vec![0u8; per_chunk.min(out.len()) * N];
-    let mut done = 0usize;
-    for dst in out.chunks_mut(per_chunk) {
-        let bytes = &mut buf[..dst.len() * N];
+    let mut out: Vec<T> = Vec::with_capacity(count.min(per_chunk));
+    let mut buf = vec![0u8; per_chunk.min(count) * N];
+    while out.len() < count {
+        let n = per_chunk.min(count - out.len());
+        let bytes = &mut buf[..n * N];
+        let done = out.len() * N;
         stream
             .read_exact(bytes)
             .map_err(|e| (e, done + bytes.len()))?;
-        for (d, s) in dst.iter_mut().zip(bytes.chunks_exact(N)) {
+        if out.capacity() - out.len() < n {
+            out.reserve_exact(out.len().max(n).min(count - out.len()));
+        }
+        out.extend(bytes.chunks_exact(N).map(|s| {
             let mut sample = [0u8; N];
             sample.copy_from_slice(s);
-            *d = convert(sample);
-        }
-        done += bytes.len();
+            convert(sample)
+        }));
     }
-    Ok(())
+    Ok(out)
 }
 
 /// The header text of `volume` (little-endian, `unsigned fixed`), padded to 256 bytes.

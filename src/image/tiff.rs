@@ -6,12 +6,13 @@
 //! 1 / resolution) and z from the `spacing=` line; `unit=` converts nm / mm / cm / m to µm
 //! (micron, um and µm are taken as is). Without ImageJ metadata the voxel size is 1 µm.
 //! [`write_tiff`] writes the same metadata, so Fiji and this reader get the voxel size back.
-//! ImageJ's "virtual" big stacks (one IFD followed by raw slices) are not supported.
+//! ImageJ's "virtual" big stacks (one IFD followed by raw slices) are not supported: their
+//! `images=` disagrees with the page count, which is an error.
 
 use std::io::{BufReader, BufWriter, Seek, Write};
 use std::path::Path;
 
-use ::tiff::decoder::{Decoder, DecodingResult};
+use ::tiff::decoder::{Decoder, DecodingResult, Limits};
 use ::tiff::encoder::colortype::{ColorType as EncColorType, Gray8, Gray16, Gray32};
 use ::tiff::encoder::compression::DeflateLevel;
 use ::tiff::encoder::{Compression, Rational, TiffEncoder, TiffKind, TiffValue};
@@ -48,12 +49,27 @@ impl TiffCompression {
 }
 
 /// Reads a multi-page TIFF label stack (one page per z slice) and applies `options`.
+///
+/// Before the label buffer is allocated, every page is checked: same size and sample
+/// type as the first, a supported compression, strips (or tiles) inside the file that
+/// can hold the page's samples at that compression's largest expansion ratio, and, with
+/// ImageJ metadata, as many pages as its `images=` announces. So a small file cannot make
+/// the reader allocate more than a bounded multiple of its own size.
 pub fn read_tiff(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| file::io_error(path, "reading metadata", e))?
+        .len();
     let reader = BufReader::with_capacity(1 << 20, file::open(path)?);
-    let mut decoder = Decoder::new(reader).map_err(|e| tiff_error(path, e))?;
+    let mut decoder = Decoder::new(reader)
+        .map_err(|e| tiff_error(path, e))?
+        .with_limits(decoder_limits(options));
     let (nx, ny, bits) = page_format(&mut decoder, path, 0)?;
-    let voxel_size = voxel_size_from_metadata(&mut decoder, path)?;
-    let nz = count_pages(&mut decoder, path)?;
+    let imagej = imagej_description(&mut decoder, path)?;
+    let voxel_size = voxel_size_from_metadata(&mut decoder, imagej.as_ref(), path)?;
+    let nz = check_pages(&mut decoder, path, (nx, ny, bits), file_len)?;
+    if let Some(ij) = &imagej {
+        ij.check_page_count(nz, path)?;
+    }
     let shape = [nx, ny, nz];
     let count = file::checked_voxel_count(
         shape,
@@ -66,6 +82,16 @@ pub fn read_tiff(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
         .map_err(|e| Error::new(e.kind, format!("{}: {}", path.display(), e.message)))?;
     volume.apply_load_options(options)?;
     Ok(volume)
+}
+
+/// The `tiff` decoder's limits: one decoded page may take up to the memory limit (the
+/// pages are checked against the file's size before that, see [`check_page_data`]).
+fn decoder_limits(options: &LoadOptions) -> Limits {
+    let mut limits = Limits::default();
+    limits.decoding_buffer_size = usize::try_from(options.memory_limit)
+        .unwrap_or(usize::MAX)
+        .min(isize::MAX as usize);
+    limits
 }
 
 /// Width, height and bits per sample of the current page, which must be single-sample
@@ -93,18 +119,150 @@ fn page_format<R: std::io::Read + Seek>(
     Ok((w as usize, h as usize, bits))
 }
 
-/// Number of pages (IFDs) in the file; leaves the decoder on the first page.
-fn count_pages<R: std::io::Read + Seek>(decoder: &mut Decoder<R>, path: &Path) -> Result<usize> {
+/// Walks every page (IFD): each must have the first page's format and data its strips can
+/// hold ([`check_page_data`]). Returns the number of pages and leaves the decoder on the
+/// first page.
+fn check_pages<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+    format: (usize, usize, usize),
+    file_len: u64,
+) -> Result<usize> {
     let mut pages = 1;
+    check_page_data(decoder, path, 0, format, file_len)?;
     while decoder.more_images() {
         decoder.next_image().map_err(|e| tiff_error(path, e))?;
+        let page = pages;
+        let this = page_format(decoder, path, page)?;
+        if this != format {
+            return Err(Error::new(
+                ErrorKind::BadFormat,
+                format!(
+                    "{}: TIFF page {page} is {}x{} with {} bits, page 0 is {}x{} with {} bits",
+                    path.display(),
+                    this.0,
+                    this.1,
+                    this.2,
+                    format.0,
+                    format.1,
+                    format.2
+                ),
+            ));
+        }
+        check_page_data(decoder, path, page, format, file_len)?;
         pages += 1;
     }
     decoder.seek_to_image(0).map_err(|e| tiff_error(path, e))?;
     Ok(pages)
 }
 
-/// Decodes every page into one buffer of `count` samples (x fastest, one page per z).
+/// The largest number of bytes one stored byte can decode to, per supported compression
+/// (TIFF tag values): none 1, PackBits 64 (2 bytes for a run of 128), Deflate 1032 (its
+/// format's limit), LZW 4096 (a 9-bit or longer code stands for at most 4096 bytes);
+/// `None` for a compression the reader does not take.
+fn expansion_ratio(compression: u32) -> Option<u64> {
+    match compression {
+        1 => Some(1),
+        32773 => Some(64),
+        8 | 0x80B2 => Some(1032),
+        5 => Some(4096),
+        _ => None,
+    }
+}
+
+/// Checks the current page's data against the file before anything is decoded: a
+/// supported compression, every strip (or tile) inside the file, and strips that can hold
+/// the page's `width · height · bits / 8` bytes.
+fn check_page_data<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+    page: usize,
+    (w, h, bits): (usize, usize, usize),
+    file_len: u64,
+) -> Result<()> {
+    let p = path.display();
+    let compression = decoder
+        .find_tag_unsigned::<u32>(Tag::Compression)
+        .map_err(|e| tiff_error(path, e))?
+        .unwrap_or(1);
+    let ratio = expansion_ratio(compression).ok_or_else(|| {
+        Error::new(
+            ErrorKind::UnsupportedSampleType,
+            format!(
+                "{p}: TIFF page {page} uses compression {compression}; label stacks must be \
+                 uncompressed, LZW, Deflate or PackBits"
+            ),
+        )
+    })?;
+    let (offsets, counts) = chunk_table(decoder, path, page)?;
+    let mut stored = 0u64;
+    for (i, (&offset, &count)) in offsets.iter().zip(&counts).enumerate() {
+        if offset.checked_add(count).is_none_or(|end| end > file_len) {
+            return Err(Error::new(
+                ErrorKind::Truncated,
+                format!(
+                    "{p}: TIFF page {page}: strip {i} ({count} bytes at offset {offset}) ends \
+                     past the end of the {file_len}-byte file"
+                ),
+            ));
+        }
+        stored += count;
+    }
+    let needed = (w as u64) * (h as u64) * (bits as u64 / 8);
+    if stored.saturating_mul(ratio) < needed {
+        return Err(Error::new(
+            ErrorKind::Truncated,
+            format!(
+                "{p}: TIFF page {page} announces {w}x{h} samples of {bits} bits ({needed} \
+                 bytes) but its strips hold {stored} bytes, too few at compression {compression}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The offsets and byte counts of the current page's strips, or of its tiles.
+fn chunk_table<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+    page: usize,
+) -> Result<(Vec<u64>, Vec<u64>)> {
+    let err = |e| tiff_error(path, e);
+    for (offsets, counts) in [
+        (Tag::StripOffsets, Tag::StripByteCounts),
+        (Tag::TileOffsets, Tag::TileByteCounts),
+    ] {
+        if let Some(c) = decoder.find_tag(counts).map_err(err)? {
+            let counts = c.into_u64_vec().map_err(err)?;
+            let offsets = match decoder.find_tag(offsets).map_err(err)? {
+                Some(o) => o.into_u64_vec().map_err(err)?,
+                None => Vec::new(),
+            };
+            if offsets.len() != counts.len() {
+                return Err(Error::new(
+                    ErrorKind::BadFormat,
+                    format!(
+                        "{}: TIFF page {page} has {} {offsets:?} but {} {counts:?}",
+                        path.display(),
+                        offsets.len(),
+                        counts.len()
+                    ),
+                ));
+            }
+            return Ok((offsets, counts));
+        }
+    }
+    Err(Error::new(
+        ErrorKind::BadFormat,
+        format!(
+            "{}: TIFF page {page} has no StripByteCounts nor TileByteCounts",
+            path.display()
+        ),
+    ))
+}
+
+/// Decodes every page (checked by [`check_pages`]) into one buffer of `count` samples (x
+/// fastest, one page per z).
 fn read_pages<R: std::io::Read + Seek>(
     decoder: &mut Decoder<R>,
     path: &Path,
@@ -120,22 +278,8 @@ fn read_pages<R: std::io::Read + Seek>(
     let mut page_buf = DecodingResult::U8(Vec::new());
     for page in 0..shape[2] {
         if page > 0 {
+            // The formats were checked by `check_pages`.
             decoder.next_image().map_err(|e| tiff_error(path, e))?;
-            let format = page_format(decoder, path, page)?;
-            if format != (shape[0], shape[1], bits) {
-                return Err(Error::new(
-                    ErrorKind::BadFormat,
-                    format!(
-                        "{}: TIFF page {page} is {}x{} with {} bits, page 0 is {}x{} with {bits} bits",
-                        path.display(),
-                        format.0,
-                        format.1,
-                        format.2,
-                        shape[0],
-                        shape[1]
-                    ),
-                ));
-            }
         }
         decoder
             .read_image_to_buffer(&mut page_buf)
@@ -192,17 +336,25 @@ fn extend_exact<T: Copy>(out: &mut Vec<T>, page: &[T], len: usize) -> bool {
     }
 }
 
+/// The ImageJ metadata of the first page's ImageDescription, `None` when there is none.
+fn imagej_description<R: std::io::Read + Seek>(
+    decoder: &mut Decoder<R>,
+    path: &Path,
+) -> Result<Option<ImageJDescription>> {
+    match decoder.find_tag(Tag::ImageDescription) {
+        Ok(Some(::tiff::decoder::ifd::Value::Ascii(s))) => Ok(ImageJDescription::parse(&s)),
+        Ok(_) => Ok(None),
+        Err(e) => Err(tiff_error(path, e)),
+    }
+}
+
 /// Voxel size (µm) from the ImageJ metadata of the first page, 1 µm when there is none.
 fn voxel_size_from_metadata<R: std::io::Read + Seek>(
     decoder: &mut Decoder<R>,
+    imagej: Option<&ImageJDescription>,
     path: &Path,
 ) -> Result<[f64; 3]> {
-    let description = match decoder.find_tag(Tag::ImageDescription) {
-        Ok(Some(::tiff::decoder::ifd::Value::Ascii(s))) => s,
-        Ok(_) => return Ok([1.0; 3]),
-        Err(e) => return Err(tiff_error(path, e)),
-    };
-    let Some(imagej) = ImageJDescription::parse(&description) else {
+    let Some(imagej) = imagej else {
         return Ok([1.0; 3]);
     };
     let scale = imagej.unit_to_micron();
@@ -254,11 +406,17 @@ fn resolution_to_size<R: std::io::Read + Seek>(
     }
 }
 
-/// The fields of an ImageJ ImageDescription that give the voxel size.
+/// The fields of an ImageJ ImageDescription that give the voxel size and the stack's
+/// extent.
 #[derive(Debug, Clone, PartialEq)]
 struct ImageJDescription {
     spacing: Option<f64>,
     unit: Option<String>,
+    /// `images=`: the number of pages of the stack (`None` when absent or not a number).
+    images: Option<u64>,
+    /// `channels=` and `frames=` (1 when absent).
+    channels: u64,
+    frames: u64,
 }
 
 impl ImageJDescription {
@@ -267,16 +425,54 @@ impl ImageJDescription {
         if !text.starts_with("ImageJ=") {
             return None;
         }
-        let mut spacing = None;
-        let mut unit = None;
+        let mut d = ImageJDescription {
+            spacing: None,
+            unit: None,
+            images: None,
+            channels: 1,
+            frames: 1,
+        };
         for line in text.lines() {
             match line.split_once('=') {
-                Some(("spacing", v)) => spacing = v.trim().parse::<f64>().ok(),
-                Some(("unit", v)) => unit = Some(v.trim().to_string()),
+                Some(("spacing", v)) => d.spacing = v.trim().parse::<f64>().ok(),
+                Some(("unit", v)) => d.unit = Some(v.trim().to_string()),
+                Some(("images", v)) => d.images = v.trim().parse().ok(),
+                Some(("channels", v)) => d.channels = v.trim().parse().unwrap_or(1),
+                Some(("frames", v)) => d.frames = v.trim().parse().unwrap_or(1),
                 _ => {}
             }
         }
-        Some(ImageJDescription { spacing, unit })
+        Some(d)
+    }
+
+    /// Checks the file's page count against the stack the metadata announce: one channel
+    /// and one frame (else [`ErrorKind::UnsupportedSampleType`]), `images=` pages (else
+    /// [`ErrorKind::BadFormat`]: missing or extra pages, or an ImageJ "virtual" stack whose
+    /// slices follow one IFD as raw data).
+    fn check_page_count(&self, pages: usize, path: &Path) -> Result<()> {
+        if self.channels > 1 || self.frames > 1 {
+            return Err(Error::new(
+                ErrorKind::UnsupportedSampleType,
+                format!(
+                    "{}: ImageJ hyperstack with {} channels and {} frames; label stacks have \
+                     one of each",
+                    path.display(),
+                    self.channels,
+                    self.frames
+                ),
+            ));
+        }
+        match self.images {
+            Some(images) if images != pages as u64 => Err(Error::new(
+                ErrorKind::BadFormat,
+                format!(
+                    "{}: the ImageJ metadata announce images={images} but the file has {pages} \
+                     pages (IFDs)",
+                    path.display()
+                ),
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// Factor converting the ImageJ unit to µm (1 for micron or an unknown unit).

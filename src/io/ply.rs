@@ -483,6 +483,87 @@ fn property_index(element: &Element, names: &[&str]) -> Option<usize> {
         .position(|p| names.contains(&p.name.as_str()))
 }
 
+/// The index of the scalar (non-list) property named one of `names`; a list property of
+/// that name is an error (its values could not be read one per row).
+fn scalar_property(element: &Element, names: &[&str]) -> Result<Option<usize>> {
+    match property_index(element, names) {
+        Some(p) if element.properties[p].list.is_some() => Err(bad(format!(
+            "element {}: property {} is a list, a scalar is expected",
+            element.name, element.properties[p].name
+        ))),
+        found => Ok(found),
+    }
+}
+
+/// The fewest bytes one row of `element` can take in `format`: the sizes of its scalars
+/// and list counts in binary; in ASCII one character and one separator per value.
+fn min_row_bytes(element: &Element, format: BodyFormat) -> u64 {
+    element
+        .properties
+        .iter()
+        .map(|p| match format {
+            BodyFormat::Ascii => 2,
+            _ => p.list.unwrap_or(p.item).size() as u64,
+        })
+        .sum()
+}
+
+/// Checks, before anything is allocated, that the body (`available` bytes after the
+/// header) can hold the rows the header announces: a header announcing more rows than the
+/// file could hold is [`ErrorKind::Truncated`], an element with rows but no property
+/// [`ErrorKind::BadFormat`].
+fn check_announced_sizes(header: &Header, available: u64) -> Result<()> {
+    let mut needed = 0u64;
+    for element in &header.elements {
+        if element.count > 0 && element.properties.is_empty() {
+            return Err(bad(format!(
+                "element {} announces {} rows but has no property",
+                element.name, element.count
+            )));
+        }
+        let row = min_row_bytes(element, header.format);
+        needed = (element.count as u64)
+            .checked_mul(row)
+            .and_then(|b| b.checked_add(needed))
+            .ok_or_else(|| announced_too_much(element, row, available))?;
+        // The last ASCII value needs no separator after it.
+        let slack = u64::from(header.format == BodyFormat::Ascii);
+        if needed > available + slack {
+            return Err(announced_too_much(element, row, available));
+        }
+    }
+    Ok(())
+}
+
+fn announced_too_much(element: &Element, row: u64, available: u64) -> Error {
+    Error::new(
+        ErrorKind::Truncated,
+        format!(
+            "PLY: element {} announces {} rows of at least {row} bytes each, more than the \
+             {available} bytes after the header hold",
+            element.name, element.count
+        ),
+    )
+}
+
+/// Checks that nothing but (ASCII) whitespace follows the last announced element.
+fn check_no_trailing_data(cursor: &Cursor) -> Result<()> {
+    let rest = &cursor.bytes[cursor.pos.min(cursor.bytes.len())..];
+    let extra = match cursor.format {
+        BodyFormat::Ascii => rest.iter().filter(|b| !b.is_ascii_whitespace()).count(),
+        _ => rest.len(),
+    };
+    if extra == 0 {
+        Ok(())
+    } else {
+        Err(bad(format!(
+            "{} bytes of data follow the elements the header announces (at byte {})",
+            rest.len(),
+            cursor.pos
+        )))
+    }
+}
+
 /// Reads a PLY cell-complex file.
 pub fn read_ply(path: &Path) -> Result<TissueMesh> {
     read_ply_with_properties(path).map(|(mesh, _)| mesh)
@@ -498,6 +579,10 @@ pub fn read_ply_with_properties(path: &Path) -> Result<(TissueMesh, CellProperti
 /// Parses PLY bytes (see [`read_ply_with_properties`]).
 pub fn parse_ply(bytes: &[u8]) -> Result<(TissueMesh, CellProperties)> {
     let header = parse_header(bytes)?;
+    check_announced_sizes(
+        &header,
+        bytes.len().saturating_sub(header.body_start) as u64,
+    )?;
     let mut cursor = Cursor {
         bytes,
         pos: header.body_start,
@@ -508,10 +593,12 @@ pub fn parse_ply(bytes: &[u8]) -> Result<(TissueMesh, CellProperties)> {
         let cols = read_element(&mut cursor, element)?;
         data.push((element.clone(), cols));
     }
+    check_no_trailing_data(&cursor)?;
     let get = |name: &str| data.iter().find(|(e, _)| e.name == name);
     let (ve, vc) = get("vertex").ok_or_else(|| bad("no vertex element"))?;
     let (fe, fc) = get("face").ok_or_else(|| bad("no face element"))?;
-    let coord = |n: &str| property_index(ve, &[n]).ok_or_else(|| bad(format!("vertex has no {n}")));
+    let coord =
+        |n: &str| scalar_property(ve, &[n])?.ok_or_else(|| bad(format!("vertex has no {n}")));
     let (x, y, z) = (coord("x")?, coord("y")?, coord("z")?);
     let vertices: Vec<[f64; 3]> = (0..ve.count)
         .map(|i| [vc.values[x][i], vc.values[y][i], vc.values[z][i]])
@@ -520,8 +607,8 @@ pub fn parse_ply(bytes: &[u8]) -> Result<(TissueMesh, CellProperties)> {
         .filter(|&p| fe.properties[p].list.is_some())
         .ok_or_else(|| bad("face has no vertex_index list"))?;
     let labels = match (
-        property_index(fe, &["label_a"]),
-        property_index(fe, &["label_b"]),
+        scalar_property(fe, &["label_a"])?,
+        scalar_property(fe, &["label_b"])?,
     ) {
         (Some(a), Some(b)) => Some((a, b)),
         _ => None,
@@ -530,7 +617,7 @@ pub fn parse_ply(bytes: &[u8]) -> Result<(TissueMesh, CellProperties)> {
     let mut properties = CellProperties::new();
     let mut volume_labels = Vec::new();
     if let Some((vol, vcols)) = volumes {
-        let li = property_index(vol, &["label"]);
+        let li = scalar_property(vol, &["label"])?;
         volume_labels = (0..vol.count)
             .map(|i| match li {
                 Some(li) => index(vcols.values[li][i], "volume label"),
