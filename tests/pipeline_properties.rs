@@ -136,7 +136,8 @@ fn case(family: &str, seed: u64) -> LabelVolume {
             // A shell cell around an inner cell (or an inner pocket of background).
             let s = [14, 14, 12];
             let pocket = if rng.below(2) == 0 { BACKGROUND } else { 9 };
-            let base = voronoi_ball(&mut rng, s, size(&mut rng, 2, 5), 0.5);
+            let n = size(&mut rng, 2, 5);
+            let base = voronoi_ball(&mut rng, s, n, 0.5);
             volume(s, |i, j, k| {
                 let d = [i as f64 - 6.5, j as f64 - 6.5, k as f64 - 5.5];
                 let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -169,7 +170,8 @@ fn case(family: &str, seed: u64) -> LabelVolume {
                 size(&mut rng, 8, 14),
                 size(&mut rng, 6, 10),
             ];
-            let points = seeds(&mut rng, s, size(&mut rng, 3, 10));
+            let n = size(&mut rng, 3, 10);
+            let points = seeds(&mut rng, s, n);
             volume(s, |i, j, k| {
                 if i + j + k < 4 {
                     BACKGROUND
@@ -206,7 +208,8 @@ fn case(family: &str, seed: u64) -> LabelVolume {
                 size(&mut rng, 6, 12),
                 size(&mut rng, 6, 12),
             ];
-            let points = seeds(&mut rng, s, size(&mut rng, 2, 10));
+            let n = size(&mut rng, 2, 10);
+            let points = seeds(&mut rng, s, n);
             volume(s, |i, j, k| 2 + nearest(&points, i, j, k) as u32)
         }
         "all background" => {
@@ -219,7 +222,8 @@ fn case(family: &str, seed: u64) -> LabelVolume {
         }
         "flat" => {
             let s = [size(&mut rng, 6, 16), size(&mut rng, 6, 16), 1];
-            let points = seeds(&mut rng, s, size(&mut rng, 1, 8));
+            let n = size(&mut rng, 1, 8);
+            let points = seeds(&mut rng, s, n);
             let margin = rng.below(2) == 0;
             volume(s, |i, j, k| {
                 if margin && !inside([s[0], s[1], 3], 0.5, i, j, k + 1) {

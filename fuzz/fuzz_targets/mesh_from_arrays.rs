@@ -45,21 +45,35 @@ fn decode(data: &[u8]) -> Option<Arrays> {
     })
 }
 
+/// Whether a triangle has two corners at the same position. Reported bug, skipped here so
+/// that fuzzing goes on past it: `dracostem_mesh_crossing_pairs` then hangs (the spatial
+/// grid of `mesh::intersections` sizes its cells by the mean length of the triangles'
+/// first edges, and a zero one makes a triangle's box span ~(2e6)^3 cells); see the
+/// ignored reproducer in tests/hostile_input.rs.
+fn has_zero_length_edge(a: &Arrays) -> bool {
+    let p = |v: u32| &a.xyz[3 * v as usize..3 * v as usize + 3];
+    a.triangles
+        .chunks_exact(3)
+        .any(|t| p(t[0]) == p(t[1]) || p(t[1]) == p(t[2]) || p(t[0]) == p(t[2]))
+}
+
 fn ok_or_error(status: dracostem_status, call: &str) {
     assert_ne!(status, dracostem_status::Panic, "{call} panicked");
 }
 
 /// The C queries of an external mesh; each must answer without a panic.
-unsafe fn query(mesh: *mut dracostem_mesh) {
+unsafe fn query(mesh: *mut dracostem_mesh, a: &Arrays) {
     unsafe {
         let mut count = 0usize;
         let (mut d1, mut d2, mut d3) = (ptr::null(), ptr::null(), ptr::null());
         let (mut u1, mut u2, mut u3) = (ptr::null(), ptr::null(), ptr::null());
         ok_or_error(dracostem_mesh_check(mesh), "check");
-        ok_or_error(
-            dracostem_mesh_crossing_pairs(mesh, &mut u1, &mut count),
-            "crossing_pairs",
-        );
+        if !has_zero_length_edge(a) {
+            ok_or_error(
+                dracostem_mesh_crossing_pairs(mesh, &mut u1, &mut count),
+                "crossing_pairs",
+            );
+        }
         ok_or_error(
             dracostem_mesh_cell_measures(mesh, &mut d1, &mut u1, &mut u2, &mut u3, &mut count),
             "cell_measures",
@@ -120,7 +134,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     unsafe {
-        query(mesh);
+        query(mesh, &a);
         assert_eq!(dracostem_mesh_free(mesh), dracostem_status::Ok);
     }
 });

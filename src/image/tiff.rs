@@ -9,7 +9,8 @@
 //! ImageJ's "virtual" big stacks (one IFD followed by raw slices) are not supported: their
 //! `images=` disagrees with the page count, which is an error.
 
-use std::io::{BufReader, BufWriter, Seek, Write};
+use std::collections::BTreeMap;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 use ::tiff::decoder::{Decoder, DecodingResult, Limits};
@@ -50,7 +51,8 @@ impl TiffCompression {
 
 /// Reads a multi-page TIFF label stack (one page per z slice) and applies `options`.
 ///
-/// Before the label buffer is allocated, every page is checked: same size and sample
+/// Before the decoder reads the file, its IFD chain is checked against the file's size
+/// ([`check_ifd_chain`]). Before the label buffer is allocated, every page is checked: same size and sample
 /// type as the first, a supported compression, strips (or tiles) inside the file that
 /// can hold the page's samples at that compression's largest expansion ratio, and, with
 /// ImageJ metadata, as many pages as its `images=` announces. So a small file cannot make
@@ -59,7 +61,8 @@ pub fn read_tiff(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
     let file_len = std::fs::metadata(path)
         .map_err(|e| file::io_error(path, "reading metadata", e))?
         .len();
-    let reader = BufReader::with_capacity(1 << 20, file::open(path)?);
+    let mut reader = BufReader::with_capacity(1 << 20, file::open(path)?);
+    check_ifd_chain(&mut reader, path, file_len)?;
     let mut decoder = Decoder::new(reader)
         .map_err(|e| tiff_error(path, e))?
         .with_limits(decoder_limits(options));
@@ -84,8 +87,156 @@ pub fn read_tiff(path: &Path, options: &LoadOptions) -> Result<LabelVolume> {
     Ok(volume)
 }
 
-/// The `tiff` decoder's limits: one decoded page may take up to the memory limit (the
-/// pages are checked against the file's size before that, see [`check_page_data`]).
+/// Walks the IFD chain in the file's bytes before the `tiff` decoder reads it (the decoder
+/// reserves room for an entry's announced number of values before reading them): every
+/// IFD and every entry's out-of-line values must lie inside the file
+/// ([`ErrorKind::Truncated`]), and IFDs may neither overlap nor loop
+/// ([`ErrorKind::BadFormat`]), so the decoder's work and allocations are bounded by the
+/// file's size. Leaves the reader at the start of the file.
+fn check_ifd_chain<R: Read + Seek>(reader: &mut R, path: &Path, file_len: u64) -> Result<()> {
+    let p = path.display();
+    let io = |e| file::io_error(path, "reading TIFF", e);
+    let mut head = [0u8; 16];
+    let n = read_up_to(reader, &mut head).map_err(io)?;
+    let big_endian = head.starts_with(b"MM");
+    let word = |b: &[u8]| read_uint(b, big_endian);
+    let magic = word(&head[2..4]);
+    if n < 4 || !(head.starts_with(b"II") || big_endian) || !(magic == 42 || magic == 43) {
+        // Not a TIFF: the decoder says so.
+        reader.seek(SeekFrom::Start(0)).map_err(io)?;
+        return Ok(());
+    }
+    let big = magic == 43;
+    let (offset_len, count_len, entry_len) = if big { (8, 8, 20) } else { (4, 2, 12) };
+    if n < 4 + offset_len + if big { 4 } else { 0 } {
+        return Err(Error::new(
+            ErrorKind::Truncated,
+            format!("{p}: TIFF header cut short"),
+        ));
+    }
+    let first_at = if big { 8 } else { 4 };
+    let mut next = word(&head[first_at..first_at + offset_len]);
+    let mut ifds: BTreeMap<u64, u64> = BTreeMap::new();
+    while next != 0 {
+        let start = next;
+        let past_end = |what: &str| {
+            Error::new(
+                ErrorKind::Truncated,
+                format!(
+                    "{p}: TIFF {what} at offset {start} runs past the end of the {file_len}-byte file"
+                ),
+            )
+        };
+        let mut count_bytes = [0u8; 8];
+        if start
+            .checked_add(count_len as u64)
+            .is_none_or(|e| e > file_len)
+        {
+            return Err(past_end("IFD"));
+        }
+        reader.seek(SeekFrom::Start(start)).map_err(io)?;
+        reader
+            .read_exact(&mut count_bytes[..count_len])
+            .map_err(io)?;
+        let entries = word(&count_bytes[..count_len]);
+        let end = entries
+            .checked_mul(entry_len as u64)
+            .and_then(|b| b.checked_add(start + (count_len + offset_len) as u64))
+            .filter(|&e| e <= file_len)
+            .ok_or_else(|| past_end("IFD"))?;
+        let overlaps = ifds
+            .range(..end)
+            .next_back()
+            .is_some_and(|(_, &e)| e > start);
+        if overlaps {
+            return Err(Error::new(
+                ErrorKind::BadFormat,
+                format!(
+                    "{p}: TIFF IFD at offset {start} overlaps another IFD (or the chain loops)"
+                ),
+            ));
+        }
+        ifds.insert(start, end);
+        let mut table = vec![0u8; (end - start) as usize - count_len];
+        reader.read_exact(&mut table).map_err(io)?;
+        let (rows, link) = table.split_at(table.len() - offset_len);
+        for entry in rows.chunks_exact(entry_len) {
+            check_entry(entry, big, big_endian, file_len, path)?;
+        }
+        next = word(link);
+    }
+    reader.seek(SeekFrom::Start(0)).map_err(io)?;
+    Ok(())
+}
+
+/// Checks that one IFD entry's values lie inside the file.
+fn check_entry(
+    entry: &[u8],
+    big: bool,
+    big_endian: bool,
+    file_len: u64,
+    path: &Path,
+) -> Result<()> {
+    let word = |b: &[u8]| read_uint(b, big_endian);
+    let (tag, kind) = (word(&entry[0..2]), word(&entry[2..4]));
+    let (count, value) = if big {
+        (word(&entry[4..12]), &entry[12..20])
+    } else {
+        (word(&entry[4..8]), &entry[8..12])
+    };
+    let size = match kind {
+        1 | 2 | 6 | 7 => 1,
+        3 | 8 => 2,
+        4 | 9 | 11 | 13 => 4,
+        5 | 10 | 12 | 16 | 17 | 18 => 8,
+        _ => return Ok(()), // unknown types are skipped by the decoder
+    };
+    let bytes = count.checked_mul(size);
+    if bytes.is_some_and(|b| b <= value.len() as u64) {
+        return Ok(());
+    }
+    let offset = word(value);
+    if bytes
+        .and_then(|b| b.checked_add(offset))
+        .is_none_or(|e| e > file_len)
+    {
+        return Err(Error::new(
+            ErrorKind::Truncated,
+            format!(
+                "{}: TIFF tag {tag} announces {count} values of {size} bytes at offset {offset}, \
+                 past the end of the {file_len}-byte file",
+                path.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An unsigned integer of 1 to 8 bytes in the file's byte order.
+fn read_uint(bytes: &[u8], big_endian: bool) -> u64 {
+    let fold = |acc: u64, &b: &u8| (acc << 8) | u64::from(b);
+    if big_endian {
+        bytes.iter().fold(0, fold)
+    } else {
+        bytes.iter().rev().fold(0, fold)
+    }
+}
+
+/// Reads as many bytes as `buf` holds or the stream has; returns how many.
+fn read_up_to<R: Read>(reader: &mut R, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match reader.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+/// The `tiff` decoder's limits: one decoded page (or one IFD entry's values) may take up
+/// to the memory limit; the entries and pages are checked against the file's size before
+/// that ([`check_ifd_chain`], [`check_page_data`]).
 fn decoder_limits(options: &LoadOptions) -> Limits {
     let mut limits = Limits::default();
     limits.decoding_buffer_size = usize::try_from(options.memory_limit)
