@@ -6,6 +6,8 @@
 # directory with its own flags (the normal build is untouched); both link the release
 # library of cargo's target/. The Rust code is not instrumented, but ASan's allocator and
 # leak checker and valgrind see every heap block it hands to C or keeps behind a handle.
+# A handle the caller never frees is not reported: the library's registry of live handles
+# keeps it reachable (a leaked malloc in the C code is: both tools fail on it).
 #
 # Usage: scripts/sanitize.sh [asan|valgrind|all]        (default: all)
 # Environment:
