@@ -438,7 +438,7 @@ fn tiff_lying_sizes_are_caught_before_decoding() {
     };
     expect_image_error(
         "huge.tif",
-        &tiff_file(&[huge.clone()]),
+        &tiff_file(std::slice::from_ref(&huge)),
         ErrorKind::Truncated,
         "announces 65535x65535 samples",
     );
