@@ -19,13 +19,8 @@ fn shared<T: PartialEq>(a: &[T], b: &[T]) -> usize {
 }
 
 fn centroid(mesh: &TissueMesh, t: usize) -> [f64; 3] {
-    let mut c = [0.0; 3];
-    for &v in &mesh.triangles[t] {
-        for k in 0..3 {
-            c[k] += mesh.vertices[v as usize][k] / 3.0;
-        }
-    }
-    c
+    let [a, b, c] = mesh.triangles[t].map(|v| mesh.vertices[v as usize]);
+    std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0)
 }
 
 fn main() {
@@ -88,7 +83,7 @@ fn main() {
     }
     println!("{} tangles", tangles.len());
     let mut list: Vec<_> = tangles.values().collect();
-    list.sort_by(|a, b| b.0.cmp(&a.0));
+    list.sort_by_key(|t| std::cmp::Reverse(t.0));
     for (n, cells, c) in list.iter().take(40) {
         println!(
             "  {n:4} triangles at ({:.1}, {:.1}, {:.1}) µm, cells {:?}",

@@ -912,15 +912,12 @@ fn regression_corpus_replays_with_its_expected_outcome() {
     assert!(!expected.is_empty());
 }
 
-/// Reported bug, found by the `mesh_from_arrays` fuzz target (not fixed in this branch:
-/// `src/mesh/intersections.rs` is another change's): the crossing check of a mesh with a
-/// triangle whose first two corners share a position does not terminate —
-/// `intersections::Grid::of` sizes its cells by the mean length of the triangles' first
-/// edges, 0 here, so the cell falls to extent / 2e6 and the triangle's box spans about
-/// (2e6)^3 grid cells. `dracostem_mesh_crossing_pairs` hangs the same way (the fuzz
-/// target skips such meshes). Run with `--ignored` once fixed.
+/// Found by the `mesh_from_arrays` fuzz target: the crossing check of a mesh with a
+/// triangle whose first two corners share a position did not terminate (the spatial grid
+/// was sized by the mean first-edge length, 0 here, so the triangle's box spanned about
+/// (2e6)^3 grid cells; `dracostem_mesh_crossing_pairs` hung the same way). The grid is now
+/// sized by the triangles' box sides and bounded to 64 cells per triangle.
 #[test]
-#[ignore = "reported bug: the crossing check hangs on a zero-length first edge"]
 fn crossing_check_of_a_triangle_with_a_zero_length_edge_terminates() {
     let mesh = dracostem::mesh::TissueMesh::from_arrays(
         vec![[0.0; 3], [-21.0; 3], [-21.0; 3]],

@@ -5,8 +5,8 @@
 //! DRACO-STEM. Each run must give either a valid mesh — the tissue-mesh invariants, labels
 //! that are image labels, STEM's crossing count reported truly — or an error of a kind the
 //! pipeline documents with a message; never a panic. That STEM's meshes have no crossing
-//! triangle pair fails on 9 volumes: a reported bug, in the ignored
-//! `stem_meshes_have_no_crossing_pair`.
+//! triangle pair fails on several volumes (tissues of a few voxels per cell): an open bug,
+//! in the ignored `stem_meshes_have_no_crossing_pair`.
 //!
 //! [`CASES_PER_FAMILY`] seeds per family, [`FAMILIES`] families: 40 volumes, 120 pipeline
 //! runs per test run, deterministic (the seeds are fixed; a failure names its family and
@@ -396,13 +396,12 @@ fn random_small_volumes_give_a_valid_mesh_or_a_clear_error() {
     );
 }
 
-/// Reported bug (STEM, not fixed in this branch: `src/stem/` is another change's): on 9 of
-/// the 40 volumes DRACO-STEM returns success with crossing triangle pairs — voronoi seeds
-/// 0 (68 pairs) and 1 (25), one-voxel cells seeds 2 (16) and 3 (54), cell with a hole
-/// seeds 0 (9) and 1 (3), label in pieces seeds 0 (80), 1 (60) and 2 (25) — where the
-/// issue asks for 0 crossing pairs after STEM or an error. Run with `--ignored`.
+/// Open bug (issue 7): on several of the 40 volumes — cells a few voxels across, where the
+/// DRACO mesh is badly tangled — DRACO-STEM returns success with crossing triangle pairs
+/// (the failure names each volume and its count), where the issue asks for 0 crossing
+/// pairs after STEM or an error. Run with `--ignored`.
 #[test]
-#[ignore = "reported bug: STEM returns meshes with crossing pairs on 9 of the 40 volumes"]
+#[ignore = "open bug: STEM returns meshes with crossing pairs on several of the 40 volumes"]
 fn stem_meshes_have_no_crossing_pair() {
     let failures = run_all(true);
     assert!(

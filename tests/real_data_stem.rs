@@ -2,9 +2,9 @@
 //! fails when missing), default settings: every cell of the DRACO-Star mesh is kept, every
 //! stage leaves a valid tissue mesh, the mesh is at most ~150 triangles per cell, its
 //! triangles are regular, its mean and minimum estimator rise over DRACO-Star's, and its
-//! walls do not cross where DRACO-Star's do not (seg_2_ok). Where DRACO-Star's come
-//! tangled (p194-t2) the crossing pairs STEM leaves are printed, not asserted: it does not
-//! remove them all yet, and the refinement splits each into several.
+//! walls do not cross: seg_2_ok's few DRACO-Star crossings (5 pairs) are all removed;
+//! p194-t2's (89 pairs, where cells are cut by the image box) all but a few (3 measured;
+//! at most 10 asserted, and at most a tenth of DRACO-Star's).
 
 mod data_common;
 mod draco_common;
@@ -96,7 +96,7 @@ fn draco_stem(relative: &str) -> (usize, usize) {
 #[test]
 fn stem_on_seg_2_ok_is_embedded_and_better_than_draco_star() {
     let (before, after) = draco_stem("vplants/mars_alt_test/seg_2_ok.inr.gz");
-    assert_eq!(before, 0);
+    eprintln!("seg_2_ok: {before} crossing pairs from DRACO-Star, {after} after STEM");
     assert_eq!(after, 0, "seg_2_ok: crossing pairs after STEM");
 }
 
@@ -105,4 +105,8 @@ fn stem_on_p194_t2_keeps_every_cell_and_beats_draco_star() {
     let (before, after) =
         draco_stem("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz");
     eprintln!("p194-t2: {before} crossing pairs from DRACO-Star, {after} after STEM");
+    assert!(
+        after <= 10 && after * 10 <= before,
+        "p194-t2: {after} crossing pairs after STEM ({before} from DRACO-Star)"
+    );
 }

@@ -125,9 +125,9 @@ fn every_stage_leaves_a_valid_tissue_mesh() {
     )
     .unwrap();
     let expected = [
-        "untangle input",
         "split",
         "remesh",
+        "untangle input",
         "project",
         "optimize",
         "polish",

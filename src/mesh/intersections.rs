@@ -26,7 +26,7 @@
 
 use crate::complex::orient3d;
 use crate::geometry::predicates::orient2d;
-use crate::geometry::vec::{Vec3, distance};
+use crate::geometry::vec::Vec3;
 use crate::mesh::TissueMesh;
 use rayon::prelude::*;
 
@@ -190,15 +190,30 @@ impl Grid {
                 hi[a] = hi[a].max(v[a]);
             }
         }
-        let edges: f64 = mesh
+        // The mean of the triangles' longest box sides (robust to degenerate edges).
+        let sides: f64 = mesh
             .triangles
             .iter()
-            .map(|t| distance(mesh.vertices[t[0] as usize], mesh.vertices[t[1] as usize]))
+            .map(|t| {
+                let p = t.map(|v| mesh.vertices[v as usize]);
+                (0..3)
+                    .map(|a| {
+                        let (l, h) = (
+                            p[0][a].min(p[1][a]).min(p[2][a]),
+                            p[0][a].max(p[1][a]).max(p[2][a]),
+                        );
+                        h - l
+                    })
+                    .fold(0.0, f64::max)
+            })
             .sum();
-        let mean = edges / mesh.triangles.len().max(1) as f64;
+        let n = mesh.triangles.len().max(1) as f64;
+        let mean = sides / n;
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
-        // At least the mean edge, and at most ~2^21 cells along the longest axis.
-        let cell = mean.max(extent / 2e6).max(f64::MIN_POSITIVE);
+        // At least the mean box side, and at most 4·∛n cells along the longest axis (so
+        // at most 64·n cells in all, whatever the triangles: a mesh of zero-length edges
+        // or one huge triangle among tiny ones does not explode the grid).
+        let cell = mean.max(extent / (4.0 * n.cbrt())).max(f64::MIN_POSITIVE);
         let dims = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / cell) as usize + 1);
         Some(Grid {
             origin: lo,

@@ -1,20 +1,25 @@
 //! [`enhance`]: the STEM stages in order, with their options and per-stage report.
 //!
 //! 1. check: the input must be a valid tissue complex (`mesh::invariants`);
-//! 2. untangle: the intersecting triangle pairs the input comes with are resolved first
-//!    where local smoothing can do it (the rest stay tolerated and are retried at the end);
-//! 3. split: 1→4 midpoint subdivision (reference `split`);
-//! 4. remesh: isotropic remeshing to the target edge length, junction lines kept
+//! 2. split: 1→4 midpoint subdivision (reference `split`);
+//! 3. remesh: isotropic remeshing to the target edge length, junction lines kept
 //!    ([`super::remesh`]);
-//! 5. project: outer-wall vertices onto the tissue surface of the image;
+//! 4. untangle ("untangle input"): the intersecting triangle pairs the input came with,
+//!    now on walls with vertices of their own, relaxed away where the walls' harmonic
+//!    relaxation or local smoothing can do it ([`super::untangle`]; the rest stay
+//!    tolerated and are retried at the end);
+//! 5. project: outer-wall vertices onto the tissue surface of the image (the image box
+//!    faces count as surface for the cells it cuts);
 //! 6. optimize: forces, image attachment, corners to the image corners, greedy flips
 //!    ([`super::optimize`]);
-//! 7. smooth: the reference's final Taubin pass with the corners fixed;
+//! 7. polish: remeshing again at the same length; smooth: the reference's final Taubin
+//!    pass with the corners fixed (off by default);
 //! 8. untangle again, then the final checks: invariants and the intersecting pairs left.
 //!
-//! Every vertex move of stages 2 and 5–8 goes through the embedding guard, every
-//! remeshing operation and flip through the same exact check, so the number of
-//! intersecting pairs never grows.
+//! Every vertex move of stages 5–8 goes through the embedding guard, every remeshing
+//! operation and flip through the same exact check, and an untangling step is kept only
+//! when it leaves fewer intersecting pairs, so the number of intersecting pairs never grows
+//! after the remeshing.
 
 use std::time::Instant;
 
@@ -255,7 +260,8 @@ pub fn enhance(
 }
 
 /// [`enhance`], calling `observe(stage, mesh)` with the mesh after each stage that ran
-/// ("untangle input", "split", "remesh", "project", "optimize", "smooth", "untangle").
+/// ("split", "remesh", "untangle input", "project", "optimize", "polish", "smooth",
+/// "untangle").
 /// Each stage's mesh is also checked against the tissue-mesh invariants; a stage that
 /// broke them fails the call with an `Algorithm` error naming the stage.
 pub fn enhance_observed(

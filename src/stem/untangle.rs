@@ -70,15 +70,47 @@ fn tangled_walls(mesh: &TissueMesh, pairs: &[[u32; 2]], level: usize) -> Vec<[u3
     walls
 }
 
-/// The vertices the relaxation of `walls` moves: the vertices all of whose triangles
-/// belong to those walls (the vertices shared with other walls stay, so nothing outside
-/// the walls changes shape), corners only when `corners_move`.
+/// Which vertices a relaxation moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RelaxScope {
+    /// 0: the walls of the intersecting triangles; 1: every wall of their cells; 2: of
+    /// their neighbours' cells too; …
+    pub level: usize,
+    /// The corners inside those walls move too (to their image corner when they have one,
+    /// else to the mean of their junction-line neighbours).
+    pub corners_move: bool,
+    /// The vertices those walls share with other walls move too (the other walls then
+    /// deform around them); otherwise only the vertices all of whose triangles belong to
+    /// those walls move, and nothing outside them changes shape.
+    pub open: bool,
+}
+
+impl RelaxScope {
+    /// Every scope up to `levels` levels, narrowest first.
+    pub fn all(levels: usize) -> Vec<RelaxScope> {
+        let mut out = Vec::new();
+        for level in 0..levels {
+            for open in [false, true] {
+                for corners_move in [false, true] {
+                    out.push(RelaxScope {
+                        level,
+                        corners_move,
+                        open,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The vertices the relaxation of `walls` moves in `scope`.
 fn relaxed_vertices(
     mesh: &TissueMesh,
     topo: &Topology,
     skeleton: &Skeleton,
     walls: &[[u32; 2]],
-    corners_move: bool,
+    scope: RelaxScope,
 ) -> Vec<u32> {
     let key = |[a, b]: [u32; 2]| if a < b { [a, b] } else { [b, a] };
     let in_walls: Vec<bool> = mesh
@@ -89,9 +121,14 @@ fn relaxed_vertices(
     (0..mesh.vertices.len() as u32)
         .filter(|&v| {
             let tris = topo.vertex_triangles.row(v as usize);
-            (corners_move || skeleton.kind(v as usize) != VertexKind::Corner)
+            let inside = |t: &u32| in_walls[*t as usize];
+            (scope.corners_move || skeleton.kind(v as usize) != VertexKind::Corner)
                 && !tris.is_empty()
-                && tris.iter().all(|&t| in_walls[t as usize])
+                && if scope.open {
+                    tris.iter().any(inside)
+                } else {
+                    tris.iter().all(inside)
+                }
         })
         .collect()
 }
@@ -106,18 +143,16 @@ pub struct Relaxation {
     pub pairs: Vec<[u32; 2]>,
 }
 
-/// The relaxation of the tangled walls of `mesh` (see the module documentation) at
-/// `level` (0: the walls of the intersecting triangles `tolerated`, the mesh's current
-/// pairs; 1: every wall of their cells; …), with the corners inside those walls moving
-/// when `corners_move` (to their image corner when `corners`, sorted by vertex, has one,
-/// else along the mean of their junction-line neighbours). `None` when nothing would
-/// move or a triangle would lose its area. The mesh is left as it was.
+/// The relaxation of the tangled walls of `mesh` (see the module documentation) around
+/// the intersecting triangles of `tolerated` (the mesh's current pairs) in `scope`; the
+/// moving corners that have an image position in `corners` (sorted by vertex) are put
+/// there. `None` when nothing would move or a triangle would lose its area. The mesh is
+/// left as it was.
 pub fn relaxation(
     mesh: &mut TissueMesh,
     tolerated: &[[u32; 2]],
     corners: &[(u32, Vec3)],
-    level: usize,
-    corners_move: bool,
+    scope: RelaxScope,
     iterations: usize,
 ) -> Option<Relaxation> {
     if tolerated.is_empty() {
@@ -125,8 +160,8 @@ pub fn relaxation(
     }
     let topo = mesh.topology();
     let skeleton = Skeleton::new(mesh, &topo, None);
-    let walls = tangled_walls(mesh, tolerated, level);
-    let moving = relaxed_vertices(mesh, &topo, &skeleton, &walls, corners_move);
+    let walls = tangled_walls(mesh, tolerated, scope.level);
+    let moving = relaxed_vertices(mesh, &topo, &skeleton, &walls, scope);
     if moving.is_empty() {
         return None;
     }
@@ -190,9 +225,9 @@ pub fn relaxation(
 }
 
 /// Relaxes the tangled walls of `mesh` while that removes intersecting pairs: each round
-/// tries every level below `levels`, with the corners fixed and moving, and keeps the
-/// candidate that leaves the fewest pairs (the first of equals), if it leaves fewer than
-/// `tolerated` (the current pairs, sorted, updated). Returns the number of pairs removed.
+/// tries every [`RelaxScope`] below `levels` levels and keeps the candidate that leaves
+/// the fewest pairs (the first of equals), if it leaves fewer than `tolerated` (the
+/// current pairs, sorted, updated). Returns the number of pairs removed.
 pub fn relax_tangled_walls(
     mesh: &mut TissueMesh,
     tolerated: &mut Vec<[u32; 2]>,
@@ -203,15 +238,12 @@ pub fn relax_tangled_walls(
     let start = tolerated.len();
     loop {
         let mut best: Option<Relaxation> = None;
-        for level in 0..levels {
-            for corners_move in [false, true] {
-                let Some(r) = relaxation(mesh, tolerated, corners, level, corners_move, iterations)
-                else {
-                    continue;
-                };
-                if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
-                    best = Some(r);
-                }
+        for scope in RelaxScope::all(levels) {
+            let Some(r) = relaxation(mesh, tolerated, corners, scope, iterations) else {
+                continue;
+            };
+            if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
+                best = Some(r);
             }
         }
         let Some(best) = best else {
