@@ -288,7 +288,7 @@ fn every_option_key_changes_the_result_of_its_call() {
         seeded == mesh_arrays(&draco),
         "seed = 7 now changes the DRACO mesh"
     );
-    covered.insert(&"seed");
+    covered.insert("seed");
 
     // STEM.
     let input = stem_input(tissue);
