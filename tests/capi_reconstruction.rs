@@ -231,7 +231,7 @@ fn a_mesh_from_arrays_reports_no_reconstruction() {
 }
 
 #[test]
-fn the_3d_unet_patch_lists_its_cells_without_a_corner() {
+fn the_3d_unet_patch_meshes_every_cell() {
     let path = data_common::data_dir().join("derived/sample_patch_label.inr.gz");
     let path = CString::new(path.to_str().unwrap()).unwrap();
     let mut img = ptr::null_mut();
@@ -246,10 +246,9 @@ fn the_3d_unet_patch_lists_its_cells_without_a_corner() {
     let (r, unmeshed) = report(mesh);
     assert_eq!(r.reconstruction, dracostem_reconstruction::Volume as u32);
     assert_eq!(r.image_cell_count, 105);
-    assert_eq!((r.cell_count, r.unmeshed_cell_count), (103, 2));
-    for (label, reason) in &unmeshed {
-        assert!(reason.contains("corner"), "cell {label}: {reason}");
-    }
+    // The two cells without an image corner inside the box are anchored by box corners.
+    assert_eq!((r.cell_count, r.unmeshed_cell_count), (105, 0));
+    assert!(unmeshed.is_empty(), "{unmeshed:?}");
     unsafe {
         dracostem_mesh_free(mesh);
         dracostem_tissue_free(t);
