@@ -184,7 +184,7 @@ fn mesh_json_says_an_epidermis_only_image_is_a_sheet_with_every_cell() {
 }
 
 #[test]
-fn mesh_json_lists_the_cells_it_could_not_mesh_with_the_reason() {
+fn mesh_json_reports_every_patch_cell_meshed() {
     let dir = temp_dir("mesh-patch");
     let image = cli_common::data_dir().join("derived/sample_patch_label.inr.gz");
     let json = parse(&run_ok(&[
@@ -197,10 +197,7 @@ fn mesh_json_lists_the_cells_it_could_not_mesh_with_the_reason() {
     assert_eq!(text(json.get("reconstruction")), "volume");
     let unmeshed = json.get("unmeshed_cells").arr();
     assert_eq!(json.get("image_cells").num() as usize, 105);
-    assert_eq!(json.get("cells").num() as usize, 103);
-    assert_eq!(unmeshed.len(), 2);
-    for cell in unmeshed {
-        assert!(cell.get("label").num() > 0.0);
-        assert!(text(cell.get("reason")).contains("corner"), "{cell:?}");
-    }
+    // Every cell, the two without an image corner inside the box anchored by box corners.
+    assert_eq!(json.get("cells").num() as usize, 105);
+    assert!(unmeshed.is_empty(), "{unmeshed:?}");
 }

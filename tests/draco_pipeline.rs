@@ -20,8 +20,10 @@ use dracostem::progress::Progress;
 /// The least share of cells within 33 % of their voxel volume: Voronoi-Star on the small
 /// tissue (measured 0.733 when set).
 const WITHIN_VORONOI: f64 = 0.70;
-/// The same for DRACO-Star on the hard tissue (measured 0.858 when set).
-const WITHIN_DRACO: f64 = 0.83;
+/// The same for DRACO-Star on the hard tissue (measured 0.858 when set, 0.800 since the
+/// annealing's pair term, which trades some cell volumes for image adjacencies: cell
+/// 2-adjacency 0.959 → 0.977).
+const WITHIN_DRACO: f64 = 0.77;
 
 fn voronoi_options() -> DracoOptions {
     DracoOptions {
