@@ -44,6 +44,7 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "polish_iterations" => options.polish_iterations = n(),
         "untangle_rounds" => options.untangle_rounds = n(),
         "untangle_reach" => options.untangle_reach = f(),
+        "require_embedded" => options.require_embedded = value == "true",
         _ => panic!("unknown key {key}"),
     }
 }
@@ -70,6 +71,115 @@ fn scores(
         mesh.triangles.len() as f64 / cells.max(1) as f64,
         crossing_triangle_pairs(mesh).len()
     );
+    if std::env::var_os("STEM_BENCH_CELLS").is_some() {
+        per_cell_accuracy(&q, mesh, reference.cells);
+    }
+}
+
+/// Quantiles of the per-cell image accuracy, for outer cells (touching the exterior) and
+/// inner ones (STEM_BENCH_CELLS=1): is the image error at the surface or everywhere?
+fn per_cell_accuracy(
+    q: &dracostem::quality::Quality,
+    mesh: &TissueMesh,
+    cells: &[dracostem::analysis::CellStats],
+) {
+    let Some(acc) = q.cell_values(Estimator::ImageAccuracy) else {
+        return;
+    };
+    let mut outer = std::collections::BTreeSet::new();
+    for pair in &mesh.triangle_cells {
+        if pair.contains(&mesh.exterior) {
+            outer.extend(pair.iter().copied().filter(|&l| l != mesh.exterior));
+        }
+    }
+    let margin = |l: u32| cells.iter().any(|c| c.label == l && c.at_margin);
+    let class = |l: u32| match (margin(l), outer.contains(&l)) {
+        (true, _) => "cut by the box",
+        (false, true) => "outer",
+        (false, false) => "inner",
+    };
+    let mut worst: Vec<(f64, u32)> = acc
+        .labels
+        .iter()
+        .zip(&acc.values)
+        .map(|(l, a)| (*a, *l))
+        .collect();
+    let loss_of = |&(a, l): &(f64, u32)| {
+        (1.0 - a)
+            * cells
+                .iter()
+                .find(|c| c.label == l)
+                .map_or(0.0, |c| c.volume)
+    };
+    worst.sort_by(|a, b| loss_of(b).total_cmp(&loss_of(a)));
+    for &(a, l) in worst.iter().take(12) {
+        let c = cells.iter().find(|c| c.label == l).unwrap();
+        let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+        for (t, pair) in mesh.triangles.iter().zip(&mesh.triangle_cells) {
+            if pair.contains(&l) {
+                for &v in t {
+                    for k in 0..3 {
+                        lo[k] = lo[k].min(mesh.vertices[v as usize][k]);
+                        hi[k] = hi[k].max(mesh.vertices[v as usize][k]);
+                    }
+                }
+            }
+        }
+        println!(
+            "      cell {l} ({}): accuracy {a:.3}, {:.0} µm³ at {:.1?}; mesh box {:.1?}..{:.1?}",
+            class(l),
+            c.volume,
+            c.barycenter,
+            lo,
+            hi
+        );
+    }
+    let volume_of = |l: u32| {
+        cells
+            .iter()
+            .find(|c| c.label == l)
+            .map_or(0.0, |c| c.volume)
+    };
+    let total: f64 = acc.labels.iter().map(|&l| volume_of(l)).sum();
+    for name in ["cut by the box", "outer", "inner"] {
+        let (mut loss, mut vol) = (0.0, 0.0);
+        for (l, a) in acc.labels.iter().zip(&acc.values) {
+            if class(*l) == name {
+                loss += (1.0 - a) * volume_of(*l);
+                vol += volume_of(*l);
+            }
+        }
+        println!(
+            "    {name}: {:.1} % of the volume, volume-weighted accuracy {:.3}, {:.3} of the global loss",
+            100.0 * vol / total,
+            1.0 - loss / vol.max(1e-12),
+            loss / total
+        );
+    }
+    for name in ["cut by the box", "outer", "inner"] {
+        let mut sorted: Vec<f64> = acc
+            .labels
+            .iter()
+            .zip(&acc.values)
+            .filter(|(l, _)| class(**l) == name)
+            .map(|(_, a)| *a)
+            .collect();
+        if sorted.is_empty() {
+            continue;
+        }
+        sorted.sort_by(f64::total_cmp);
+        let at = |f: f64| sorted[((sorted.len() - 1) as f64 * f) as usize];
+        println!(
+            "    {name} cells ({}): image accuracy min {:.3} p10 {:.3} p25 {:.3} median {:.3} p75 {:.3} mean {:.3}",
+            sorted.len(),
+            at(0.0),
+            at(0.1),
+            at(0.25),
+            at(0.5),
+            at(0.75),
+            sorted.iter().sum::<f64>() / sorted.len() as f64
+        );
+    }
 }
 
 fn main() {

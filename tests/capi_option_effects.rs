@@ -170,6 +170,35 @@ fn enhanced(
     }
 }
 
+/// The status of `dracostem_mesh_enhance` on a mesh of `input` with `pairs`, and the
+/// mesh's vertex count after the call.
+fn enhance_status(
+    input: &MeshCopy,
+    tissue: *const dracostem_tissue,
+    pairs: Pairs,
+) -> (dracostem_status, usize) {
+    let o = options(pairs);
+    unsafe {
+        let mut mesh = ptr::null_mut();
+        let status = dracostem_mesh_from_arrays(
+            input.vertices.as_ptr(),
+            input.vertices.len() / 3,
+            input.triangles.as_ptr(),
+            input.cells.as_ptr(),
+            input.triangles.len() / 3,
+            1,
+            ptr::null(),
+            &mut mesh,
+        );
+        assert_eq!(status, dracostem_status::Ok);
+        let status = dracostem_mesh_enhance(mesh, tissue, o, None, ptr::null_mut());
+        let vertices = vertices_and_triangles(mesh).0.len() / 3;
+        dracostem_mesh_free(mesh);
+        dracostem_options_free(o);
+        (status, vertices)
+    }
+}
+
 /// One case: a key, a value with an effect, and the context both sides are run in.
 type Case = (&'static str, &'static str, Pairs<'static>);
 
@@ -220,6 +249,7 @@ const STEM_CASES: &[Case] = &[
     ("stem_polish_iterations", "1", &[]),
     ("stem_smoothing_iterations", "2", &[]),
     ("stem_untangle_rounds", "0", &[]),
+    ("stem_untangle_reach", "0.05", &[]),
 ];
 
 /// The short STEM run of both sides of every STEM case.
@@ -227,6 +257,8 @@ const BASE_STEM: &[(&str, &str)] = &[
     ("stem_iterations", "3"),
     ("stem_remesh_iterations", "1"),
     ("stem_polish_iterations", "0"),
+    // The short run leaves some of the input's crossings: return the mesh anyway.
+    ("stem_require_embedded", "false"),
 ];
 
 /// `context` plus `extra` (later pairs override earlier ones in the options).
@@ -298,6 +330,13 @@ fn every_option_key_changes_the_result_of_its_call() {
         assert!(changed != base, "{key} = {value} changes nothing");
         covered.insert(key);
     }
+    // The short run is not embedded: required, the call fails and leaves the mesh as given.
+    let strict = with(BASE_STEM, &[], &[("stem_require_embedded", "true")]);
+    assert_eq!(
+        enhance_status(&input, tissue, &strict),
+        (dracostem_status::Algorithm, input.vertices.len() / 3)
+    );
+    covered.insert("stem_require_embedded");
     unsafe {
         dracostem_tissue_free(tissue);
         dracostem_image_free(image);

@@ -190,6 +190,8 @@ fn mesh_json_reports_every_patch_cell_meshed() {
     let json = parse(&run_ok(&[
         "mesh",
         image.to_str().unwrap(),
+        "--method",
+        "draco",
         "-o",
         dir.join("patch.ply").to_str().unwrap(),
         "--json",

@@ -4,9 +4,9 @@
 //! one-voxel-thick image) go through the image analysis and Voronoi-Star, DRACO-Star and
 //! DRACO-STEM. Each run must give either a valid mesh — the tissue-mesh invariants, labels
 //! that are image labels, STEM's crossing count reported truly — or an error of a kind the
-//! pipeline documents with a message; never a panic. That STEM's meshes have no crossing
-//! triangle pair fails on several volumes (tissues of a few voxels per cell): an open bug,
-//! in the ignored `stem_meshes_have_no_crossing_pair`.
+//! pipeline documents with a message; never a panic. STEM's meshes have no crossing
+//! triangle pair: where STEM cannot untangle its input (tissues of a few voxels per cell)
+//! it fails with an error naming the crossing walls.
 //!
 //! [`CASES_PER_FAMILY`] seeds per family, [`FAMILIES`] families: 40 volumes, 120 pipeline
 //! runs per test run, deterministic (the seeds are fixed; a failure names its family and
@@ -40,6 +40,10 @@ const FAMILIES: [&str; 10] = [
     "all background",
     "flat",
 ];
+
+/// DRACO-STEM runs of the 40 volumes that give an embedded mesh, as measured (the other
+/// DRACO meshes are refused as not untangled, or DRACO itself fails).
+const STEM_MESHES_MEASURED: usize = 27;
 
 /// Seeds per family.
 const CASES_PER_FAMILY: u64 = 4;
@@ -280,11 +284,15 @@ fn check_mesh(mesh: &TissueMesh, image: &LabelVolume, what: &str, embedded: bool
 struct Tally {
     meshes: usize,
     errors: usize,
+    /// DRACO-STEM runs that gave an (embedded) mesh.
+    stem_meshes: usize,
+    /// DRACO-STEM runs refused because walls were left intersecting.
+    stem_not_embedded: usize,
 }
 
-/// Runs the three pipelines on `image`, checking each outcome; `embedded`: whether STEM's
-/// mesh must have no crossing triangle pair (else its report must count them truly).
-fn run_case(image: &LabelVolume, what: &str, embedded: bool, tally: &mut Tally) {
+/// Runs the three pipelines on `image`, checking each outcome (STEM's mesh must have no
+/// crossing triangle pair, and its report must say so).
+fn run_case(image: &LabelVolume, what: &str, tally: &mut Tally) {
     let progress = Progress::none();
     let adjacency = match analyze(image, &AnalysisOptions::default(), &progress) {
         Ok(a) => a,
@@ -328,13 +336,14 @@ fn run_case(image: &LabelVolume, what: &str, embedded: bool, tally: &mut Tally) 
                 &progress,
             ) {
                 Ok((mesh, report)) => {
-                    check_mesh(&mesh, image, &format!("{what}-STEM"), embedded);
+                    check_mesh(&mesh, image, &format!("{what}-STEM"), true);
                     assert_eq!(
                         report.crossing_triangle_pairs,
                         crossing_triangle_pairs(&mesh).len(),
                         "{what}-STEM: the report's crossing count"
                     );
                     tally.meshes += 1;
+                    tally.stem_meshes += 1;
                 }
                 Err(e) => {
                     assert!(
@@ -344,6 +353,9 @@ fn run_case(image: &LabelVolume, what: &str, embedded: bool, tally: &mut Tally) 
                         e.message
                     );
                     tally.errors += 1;
+                    if e.message.contains("could not untangle") {
+                        tally.stem_not_embedded += 1;
+                    }
                 }
             }
         }
@@ -351,7 +363,7 @@ fn run_case(image: &LabelVolume, what: &str, embedded: bool, tally: &mut Tally) 
 }
 
 /// Runs every case; returns the failures (panics and failed checks), one line each.
-fn run_all(embedded: bool) -> Vec<String> {
+fn run_all() -> (Vec<String>, Tally) {
     let start = std::time::Instant::now();
     let mut tally = Tally::default();
     let mut failures = Vec::new();
@@ -359,9 +371,7 @@ fn run_all(embedded: bool) -> Vec<String> {
         for seed in 0..CASES_PER_FAMILY {
             let what = format!("{family} seed {seed}");
             let image = case(family, seed);
-            let result = catch_unwind(AssertUnwindSafe(|| {
-                run_case(&image, &what, embedded, &mut tally)
-            }));
+            let result = catch_unwind(AssertUnwindSafe(|| run_case(&image, &what, &mut tally)));
             if let Err(p) = result {
                 let message = p
                     .downcast_ref::<String>()
@@ -379,35 +389,27 @@ fn run_all(embedded: bool) -> Vec<String> {
         failures.len(),
         start.elapsed().as_secs_f64()
     );
-    assert!(tally.meshes > 0 && tally.errors > 0, "{tally:?}");
-    failures
+    (failures, tally)
 }
 
-/// Every case: a valid mesh (invariants, image labels; STEM's crossing count reported
-/// truly) or a clear error, never a panic.
+/// Every case: a valid mesh (invariants, image labels; after STEM no crossing triangle
+/// pair) or a clear error, never a panic. STEM refuses (an `Algorithm` error naming the
+/// crossing walls) the tissues whose DRACO mesh it cannot untangle — cells a few voxels
+/// across; the count of STEM meshes is bounded below by the measured count, so that a
+/// change refusing more shows here.
 #[test]
 fn random_small_volumes_give_a_valid_mesh_or_a_clear_error() {
-    let failures = run_all(false);
+    let (failures, tally) = run_all();
     assert!(
         failures.is_empty(),
         "{} failures:\n{}",
         failures.len(),
         failures.join("\n")
     );
-}
-
-/// Open bug (issue 7): on several of the 40 volumes — cells a few voxels across, where the
-/// DRACO mesh is badly tangled — DRACO-STEM returns success with crossing triangle pairs
-/// (the failure names each volume and its count), where the issue asks for 0 crossing
-/// pairs after STEM or an error. Run with `--ignored`.
-#[test]
-#[ignore = "open bug: STEM returns meshes with crossing pairs on several of the 40 volumes"]
-fn stem_meshes_have_no_crossing_pair() {
-    let failures = run_all(true);
+    assert!(tally.meshes > 0 && tally.errors > 0, "{tally:?}");
     assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
+        tally.stem_meshes >= STEM_MESHES_MEASURED,
+        "{} DRACO-STEM meshes, {STEM_MESHES_MEASURED} measured ({tally:?})",
+        tally.stem_meshes
     );
 }

@@ -2,9 +2,9 @@
 //! fails when missing), default settings: every cell of the DRACO-Star mesh is kept, every
 //! stage leaves a valid tissue mesh, the mesh is at most ~150 triangles per cell, its
 //! triangles are regular, its mean and minimum estimator rise over DRACO-Star's, and its
-//! walls do not cross: seg_2_ok's few DRACO-Star crossings (5 pairs) are all removed;
-//! p194-t2's (89 pairs, where cells are cut by the image box) all but a few (3 measured;
-//! at most 10 asserted, and at most a tenth of DRACO-Star's).
+//! walls do not cross: the crossings DRACO-Star leaves (seg_2_ok 5 pairs, p194-t2 89,
+//! where cells are cut by the image box) are all removed — STEM's default refuses a mesh
+//! with crossing walls, and the count is asserted here too.
 
 mod data_common;
 mod draco_common;
@@ -105,8 +105,6 @@ fn stem_on_p194_t2_keeps_every_cell_and_beats_draco_star() {
     let (before, after) =
         draco_stem("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz");
     eprintln!("p194-t2: {before} crossing pairs from DRACO-Star, {after} after STEM");
-    assert!(
-        after <= 10 && after * 10 <= before,
-        "p194-t2: {after} crossing pairs after STEM ({before} from DRACO-Star)"
-    );
+    assert!(before > 0, "p194-t2: DRACO-Star has no crossing left to remove");
+    assert_eq!(after, 0, "p194-t2: crossing pairs after STEM");
 }

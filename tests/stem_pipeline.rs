@@ -106,8 +106,11 @@ fn every_stage_leaves_a_valid_tissue_mesh() {
         volume: &tissue.volume,
         corners: &tissue.adjacency.corners,
     };
+    // The input is tangled on purpose: what is checked is every stage's invariants, not
+    // that the result is embedded.
     let options = StemOptions {
         smoothing_iterations: 2,
+        require_embedded: false,
         ..StemOptions::default()
     };
     let mut seen = Vec::new();
@@ -165,7 +168,11 @@ fn stem_never_adds_crossings_to_a_tangled_draco_mesh() {
         "{} crossing cell pairs before STEM",
         before.len()
     );
-    let (enhanced, report) = stem(&tissue, &tangled, &StemOptions::default());
+    let tolerant = StemOptions {
+        require_embedded: false,
+        ..StemOptions::default()
+    };
+    let (enhanced, report) = stem(&tissue, &tangled, &tolerant);
     assert_mesh_valid(&enhanced);
     assert!(report.untangle_input.crossings_before > 100);
     let after = crossing_cell_pairs(&enhanced);
@@ -176,6 +183,29 @@ fn stem_never_adds_crossings_to_a_tangled_draco_mesh() {
     );
     assert!(after.len() <= before.len(), "more crossing wall pairs");
     assert_eq!(cells(&enhanced), cells(&tangled));
+    // By default such a result is refused, naming the crossing walls.
+    if report.crossing_triangle_pairs > 0 {
+        let image = StemImage {
+            volume: &tissue.volume,
+            corners: &tissue.adjacency.corners,
+        };
+        let refused = enhance(
+            &tangled,
+            Some(image),
+            &StemOptions::default(),
+            &Progress::none(),
+        )
+        .expect_err("a mesh with crossing walls returned by default");
+        assert_eq!(refused.kind, dracostem::ErrorKind::Algorithm);
+        assert!(
+            refused.message.contains(&format!(
+                "{} intersecting triangle pairs",
+                report.crossing_triangle_pairs
+            )),
+            "{}",
+            refused.message
+        );
+    }
 }
 
 /// The sorted pairs of walls ([cell pair, cell pair]) that intersect somewhere.

@@ -153,7 +153,9 @@ void measure(Row &row, const dracostem_mesh *mesh, const dracostem_tissue *tissu
 
 int run_table(const TableArgs &args) {
     Stopwatch total;
-    Options options = make_options();
+    // The table reports the crossing pairs STEM leaves (IDRA meshes may keep some) rather
+    // than refusing such a mesh.
+    Options options = make_options({{"stem_require_embedded", "false"}});
     Stopwatch load_clock;
     Image image = load_image(args.image, options.get());
     const double load_seconds = load_clock.seconds();

@@ -91,7 +91,7 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_polish_iterations",
-        "remeshing iterations after the optimization, corners kept (default 2)",
+        "remeshing iterations after the optimization, corners kept (default 3)",
     ),
     (
         "stem_smoothing_iterations",
@@ -100,6 +100,14 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     (
         "stem_untangle_rounds",
         "rounds of local untangling of intersecting walls (default 20)",
+    ),
+    (
+        "stem_untangle_reach",
+        "distance within which the untangling pulls a vertex to its image target, µm (default 8)",
+    ),
+    (
+        "stem_require_embedded",
+        "fail with DRACOSTEM_STATUS_ALGORITHM rather than return a mesh whose walls still intersect (default true)",
     ),
 ];
 
@@ -168,6 +176,8 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_polish_iterations" => stem.polish_iterations = count(key, value, 1000)?,
         "stem_smoothing_iterations" => stem.smoothing_iterations = count(key, value, 100_000)?,
         "stem_untangle_rounds" => stem.untangle_rounds = count(key, value, 100_000)?,
+        "stem_untangle_reach" => stem.untangle_reach = positive(key, value)?,
+        "stem_require_embedded" => stem.require_embedded = boolean(key, value)?,
         _ => return Ok(false),
     }
     Ok(true)
@@ -268,7 +278,10 @@ impl From<&StemReport> for dracostem_stem_report {
 /// report is readable with `dracostem_mesh_stem_report`; on failure or cancellation the
 /// mesh is unchanged. A mesh that is not a valid tissue complex (open or inside-out cells,
 /// a triangle with the same label on both sides...) fails with
-/// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and a message naming what is wrong where.
+/// `DRACOSTEM_STATUS_INVALID_ARGUMENT` and a message naming what is wrong where. When walls
+/// still intersect after the untangling, the call fails with `DRACOSTEM_STATUS_ALGORITHM`
+/// and a message naming the crossing walls, unless the option `stem_require_embedded` is
+/// false (then the mesh is returned and the report counts the intersecting pairs).
 ///
 /// # Safety
 /// `mesh` must be a live mesh; `tissue` and `options` NULL or live; `progress` NULL or a

@@ -14,7 +14,9 @@
 //!    ([`super::optimize`]);
 //! 7. polish: remeshing again at the same length; smooth: the reference's final Taubin
 //!    pass with the corners fixed (off by default);
-//! 8. untangle again, then the final checks: invariants and the intersecting pairs left.
+//! 8. untangle again, then the final checks: invariants and the intersecting pairs left —
+//!    an `Algorithm` error naming the crossing walls when any is left, unless
+//!    [`StemOptions::require_embedded`] is false.
 //!
 //! Every vertex move of stages 5–8 goes through the embedding guard, every remeshing
 //! operation and flip through the same exact check, and an untangling step is kept only
@@ -87,6 +89,11 @@ pub struct StemOptions {
     /// than the attachment's, since a tangle is where the mesh is far from the image (the
     /// cut surface of a cell at the image border, say).
     pub untangle_reach: f64,
+    /// Fail (an `Algorithm` error naming the crossing walls) rather than return a mesh
+    /// whose walls still intersect after the untangling; default true, since such a mesh
+    /// is not embedded and FEM meshers refuse it. False returns it, with the count in
+    /// [`StemReport::crossing_triangle_pairs`].
+    pub require_embedded: bool,
 }
 
 impl Default for StemOptions {
@@ -100,10 +107,11 @@ impl Default for StemOptions {
             optimize: OptimizeOptions::default(),
             flip_passes: 0,
             flip_valence_weight: 0.65,
-            polish_iterations: 2,
+            polish_iterations: 3,
             smoothing_iterations: 0,
             untangle_rounds: 20,
             untangle_reach: 8.0,
+            require_embedded: true,
         }
     }
 }
@@ -414,6 +422,9 @@ pub fn enhance_observed(
     report.untangle = untangle_stage(&mut work, &mut tolerated, targets, image, options, progress)?;
     stage_done("untangle", &work)?;
     let left = crossing_triangle_pairs(&work);
+    if options.require_embedded && !left.is_empty() {
+        return Err(not_embedded(&work, &left));
+    }
     report.crossing_triangle_pairs = left.len();
     report.triangles = work.triangles.len();
     report.vertices = work.vertices.len();
@@ -421,6 +432,46 @@ pub fn enhance_observed(
     report.seconds = start.elapsed().as_secs_f64();
     progress.report("stem", 1.0)?;
     Ok((work, report))
+}
+
+/// The error of a STEM result whose walls still intersect: how many triangle pairs, which
+/// walls (cell label pairs, the first few), and how to get the mesh anyway.
+fn not_embedded(mesh: &TissueMesh, crossings: &[[u32; 2]]) -> Error {
+    let wall = |t: u32| {
+        let [a, b] = mesh.triangle_cells[t as usize];
+        [a.min(b), a.max(b)]
+    };
+    let mut walls: Vec<[[u32; 2]; 2]> = crossings
+        .iter()
+        .map(|&[t, u]| {
+            let (a, b) = (wall(t), wall(u));
+            [a.min(b), a.max(b)]
+        })
+        .collect();
+    walls.sort_unstable();
+    walls.dedup();
+    let shown: Vec<String> = walls
+        .iter()
+        .take(4)
+        .map(|[a, b]| format!("{}|{} × {}|{}", a[0], a[1], b[0], b[1]))
+        .collect();
+    Error::new(
+        ErrorKind::Algorithm,
+        format!(
+            "STEM could not untangle the mesh: {} intersecting triangle pairs are left, \
+             between {} pairs of walls (cells {}{}); the mesh is not embedded, so not \
+             FEM-ready. Set the STEM option require_embedded to false (C API key \
+             stem_require_embedded = false) to get it anyway",
+            crossings.len(),
+            walls.len(),
+            shown.join(", "),
+            if walls.len() > shown.len() {
+                ", ..."
+            } else {
+                ""
+            }
+        ),
+    )
 }
 
 /// Remeshes `mesh` to edge length `length` for `iterations` iterations, the mesh corners
