@@ -169,7 +169,7 @@ fn quality_usage_and_file_errors() {
     let (image, v, _, _, _) = demo_files(&dir);
     let out = run(&["quality", image.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("MESH [MESH...] IMAGE"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("<MESH.ply>... <IMAGE>"));
     let missing = dir.join("missing.ply");
     let out = run(&[
         "quality",

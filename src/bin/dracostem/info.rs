@@ -1,7 +1,7 @@
 //! `dracostem info IMAGE`: dimensions, voxel size, cells, adjacencies, corners, layers and
 //! the time of each step, as text or as one JSON object.
 
-use crate::args::{Args, OptSpec, help_lines};
+use crate::args::InfoArgs;
 use crate::json::{Json, JsonObject};
 use crate::progress::{TerminalProgress, timed};
 use crate::{CliError, CliResult, demo};
@@ -11,56 +11,21 @@ use dracostem::progress::Progress;
 use std::io::Write;
 use std::path::Path;
 
-/// The options of `info`.
-pub const SPECS: &[OptSpec] = &[
-    OptSpec {
-        name: "demo",
-        takes_value: false,
-        help: "analyse the built-in demo tissue instead of an IMAGE",
-    },
-    OptSpec {
-        name: "json",
-        takes_value: false,
-        help: "print one JSON object instead of text",
-    },
-    OptSpec {
-        name: "background",
-        takes_value: true,
-        help: "background label (default 1; 0 is merged into it)",
-    },
-    OptSpec {
-        name: "barycenters",
-        takes_value: true,
-        help: "write the cell barycenters (\"x y z\" in µm, label order) to FILE.xyz",
-    },
-];
-
-/// The help text of `info`.
-pub fn help() -> String {
-    format!(
-        "usage: dracostem info IMAGE [options]\n\n\
-         Loads a label image and analyses it: cells, adjacent label pairs (6-connectivity,\n\
-         background included), junctions, corners (2x2x2 cubes), layers L1/L2.\n\n{}",
-        help_lines(SPECS)
-    )
-}
-
-/// Runs `info` with the arguments after the command name.
-pub fn run(raw: &[String]) -> CliResult {
-    let args = Args::parse(raw, SPECS)?;
-    let mut load_options = LoadOptions::default();
-    if let Some(bg) = args.parsed::<u32>("background")? {
-        load_options.background = bg;
-    }
-    let (path, volume, load_seconds) = if args.flag("demo") {
-        args.expect_positional(&[])?;
-        let (volume, seconds) = timed(|| demo::demo_tissue(1));
-        (Path::new("demo"), volume?, seconds)
-    } else {
-        args.expect_positional(&["IMAGE"])?;
-        let path = Path::new(&args.positional[0]);
-        let (volume, seconds) = timed(|| load(path, &load_options));
-        (path, volume?, seconds)
+/// Runs `info`.
+pub fn run(args: &InfoArgs) -> CliResult {
+    let load_options = LoadOptions {
+        background: args.background,
+        ..LoadOptions::default()
+    };
+    let (path, volume, load_seconds) = match &args.image {
+        None => {
+            let (volume, seconds) = timed(|| demo::demo_tissue(1));
+            (Path::new("demo"), volume?, seconds)
+        }
+        Some(path) => {
+            let (volume, seconds) = timed(|| load(path, &load_options));
+            (path.as_path(), volume?, seconds)
+        }
     };
     let reporter = TerminalProgress::new();
     let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
@@ -69,11 +34,11 @@ pub fn run(raw: &[String]) -> CliResult {
         timed(|| analyze(&volume, &AnalysisOptions::default(), &progress));
     reporter.finish();
     let adjacency = adjacency?;
-    if let Some(xyz) = args.value("barycenters") {
-        write_barycenters(&adjacency, Path::new(xyz))?;
+    if let Some(xyz) = &args.barycenters {
+        write_barycenters(&adjacency, xyz)?;
     }
     let seconds = [("load", load_seconds), ("analysis", analysis_seconds)];
-    if args.flag("json") {
+    if args.json {
         println!("{}", to_json(path, &volume, &adjacency, &seconds).to_text());
     } else {
         print_text(path, &volume, &adjacency, &seconds);

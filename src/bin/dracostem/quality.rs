@@ -3,7 +3,7 @@
 //! object for one mesh, an array of named objects for several); `--report DIR` writes the
 //! table, the JSON and the SVG spider plot with every mesh overlaid.
 
-use crate::args::{Args, OptSpec, help_lines};
+use crate::args::QualityArgs;
 use crate::progress::TerminalProgress;
 use crate::{CliError, CliResult};
 use dracostem::analysis::{AnalysisOptions, ImageAdjacency, analyze};
@@ -13,37 +13,7 @@ use dracostem::mesh::TissueMesh;
 use dracostem::progress::Progress;
 use dracostem::quality::report;
 use dracostem::quality::{ImageReference, Quality, QualityOptions, compute_with_reference};
-use std::path::Path;
-
-/// The options of `quality`.
-pub const SPECS: &[OptSpec] = &[
-    OptSpec {
-        name: "json",
-        takes_value: false,
-        help: "print JSON (an object; an array of objects with \"mesh\" for several)",
-    },
-    OptSpec {
-        name: "background",
-        takes_value: true,
-        help: "background label of the image (default 1)",
-    },
-    OptSpec {
-        name: "report",
-        takes_value: true,
-        help: "write quality.txt, quality.json, quality.svg to DIR",
-    },
-];
-
-/// The help text of `quality`.
-pub fn help() -> String {
-    format!(
-        "usage: dracostem quality MESH.ply [MESH.ply...] IMAGE [options]\n\n\
-         Scores one or more wall meshes with the paper's estimators against one label\n\
-         image; several meshes get a column each in the table and are overlaid in the\n\
-         spider plot of --report.\n\n{}",
-        help_lines(SPECS)
-    )
-}
+use std::path::{Path, PathBuf};
 
 fn compute(
     mesh: &TissueMesh,
@@ -97,26 +67,31 @@ fn save_report(named: &[(&str, &Quality)], dir: &Path) -> CliResult {
 
 /// Short names of the meshes: their file names, or the paths as given when two file
 /// names are the same.
-fn mesh_names(paths: &[String]) -> Vec<String> {
-    let file_name = |p: &String| {
-        Path::new(p)
-            .file_name()
-            .map_or_else(|| p.clone(), |n| n.to_string_lossy().into_owned())
+fn mesh_names(paths: &[PathBuf]) -> Vec<String> {
+    let file_name = |p: &PathBuf| {
+        p.file_name().map_or_else(
+            || p.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        )
     };
     let short: Vec<String> = paths.iter().map(file_name).collect();
     let unique = short
         .iter()
         .enumerate()
         .all(|(i, n)| !short[..i].contains(n));
-    if unique { short } else { paths.to_vec() }
+    if unique {
+        short
+    } else {
+        paths.iter().map(|p| p.display().to_string()).collect()
+    }
 }
 
 /// Loads and analyses the image (progress on a terminal).
-fn reference(path: &str, args: &Args) -> Result<(LabelVolume, ImageAdjacency), CliError> {
-    let mut load_options = LoadOptions::default();
-    if let Some(bg) = args.parsed::<u32>("background")? {
-        load_options.background = bg;
-    }
+fn reference(path: &Path, background: u32) -> Result<(LabelVolume, ImageAdjacency), CliError> {
+    let load_options = LoadOptions {
+        background,
+        ..LoadOptions::default()
+    };
     let volume = load(path, &load_options)?;
     let reporter = TerminalProgress::new();
     let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
@@ -129,39 +104,33 @@ fn reference(path: &str, args: &Args) -> Result<(LabelVolume, ImageAdjacency), C
     Ok((volume, adjacency?))
 }
 
-/// Runs `quality` with the arguments after the command name.
-pub fn run(raw: &[String]) -> CliResult {
-    let args = Args::parse(raw, SPECS)?;
-    let Some((image, mesh_paths)) = args.positional.split_last().filter(|(_, m)| !m.is_empty())
-    else {
-        return Err(CliError::usage(format!(
-            "expected MESH [MESH...] IMAGE, got {} argument(s)",
-            args.positional.len()
-        )));
-    };
+/// Runs `quality`.
+pub fn run(args: &QualityArgs) -> CliResult {
+    let (image, mesh_paths) = (&args.image, &args.meshes);
     let meshes = mesh_paths
         .iter()
-        .map(|p| read_ply(Path::new(p)))
+        .map(|p| read_ply(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let (volume, adjacency) = reference(image, &args)?;
+    let (volume, adjacency) = reference(image, args.background)?;
     let mut qualities = Vec::with_capacity(meshes.len());
     for (mesh, path) in meshes.iter().zip(mesh_paths) {
         let q = compute(mesh, &volume, &adjacency).map_err(|e| CliError {
-            message: format!("mesh {path}: {}", e.message),
+            message: format!("mesh {}: {}", path.display(), e.message),
             code: e.code,
         })?;
         qualities.push(q);
     }
     let names = mesh_names(mesh_paths);
     let named: Vec<(&str, &Quality)> = names.iter().map(String::as_str).zip(&qualities).collect();
-    if let Some(dir) = args.value("report") {
-        save_report(&named, Path::new(dir))?;
+    if let Some(dir) = &args.report {
+        save_report(&named, dir)?;
     }
-    if args.flag("json") {
+    if args.json {
         println!("{}", json_text(&named));
     } else {
         println!(
-            "image {image}: {} cells; {} mesh(es)\n",
+            "image {}: {} cells; {} mesh(es)\n",
+            image.display(),
             adjacency.cells.len(),
             named.len()
         );
@@ -177,12 +146,13 @@ mod tests {
     #[test]
     fn names_are_file_names_unless_they_clash() {
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let p = |v: &[&str]| v.iter().map(PathBuf::from).collect::<Vec<_>>();
         assert_eq!(
-            mesh_names(&s(&["a/voronoi.ply", "b/draco.ply"])),
+            mesh_names(&p(&["a/voronoi.ply", "b/draco.ply"])),
             s(&["voronoi.ply", "draco.ply"])
         );
         assert_eq!(
-            mesh_names(&s(&["a/m.ply", "b/m.ply"])),
+            mesh_names(&p(&["a/m.ply", "b/m.ply"])),
             s(&["a/m.ply", "b/m.ply"])
         );
     }

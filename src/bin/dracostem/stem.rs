@@ -1,68 +1,16 @@
-//! STEM on the command line: the options shared by `mesh --method draco-stem` and
-//! `enhance`, the JSON of a STEM report, and the `enhance MESH.ply IMAGE -o OUT` command.
+//! STEM on the command line: the JSON of a STEM report (shared by `mesh --method
+//! draco-stem` and `enhance`) and the `enhance MESH.ply IMAGE -o OUT` command (its options,
+//! and the STEM options it shares with `mesh`, are in `args.rs`).
 
-use crate::args::{Args, OptSpec, help_lines};
+use crate::args::EnhanceArgs;
 use crate::json::{Json, JsonObject};
 use crate::progress::{TerminalProgress, timed};
-use crate::{CliError, CliResult, quality};
+use crate::{CliResult, quality};
 use dracostem::analysis::{AnalysisOptions, analyze};
 use dracostem::image::{LoadOptions, load};
 use dracostem::io::{Format, WriteOptions, read, write_with};
 use dracostem::progress::Progress;
-use dracostem::stem::{StemImage, StemOptions, StemReport, enhance};
-use std::path::Path;
-
-/// The STEM options of `mesh` and `enhance`.
-pub const STEM_SPECS: &[OptSpec] = &[
-    OptSpec {
-        name: "edge-length",
-        takes_value: true,
-        help: "STEM target edge length in µm (default: about --triangles-per-cell triangles per cell)",
-    },
-    OptSpec {
-        name: "triangles-per-cell",
-        takes_value: true,
-        help: "triangles per cell surface aimed at by the automatic edge length (default 150)",
-    },
-    OptSpec {
-        name: "stem-iterations",
-        takes_value: true,
-        help: "STEM optimization iterations (default 20)",
-    },
-    OptSpec {
-        name: "no-attach",
-        takes_value: false,
-        help: "STEM without the attachment to the image boundaries (the reference's forces only)",
-    },
-];
-
-/// The STEM options given by `args`.
-pub fn stem_options(args: &Args) -> Result<StemOptions, CliError> {
-    let mut options = StemOptions::default();
-    if let Some(l) = args.parsed::<f64>("edge-length")? {
-        if !(l.is_finite() && l > 0.0) {
-            return Err(CliError::usage(format!(
-                "--edge-length: {l} is not a positive length"
-            )));
-        }
-        options.edge_length = Some(l);
-    }
-    if let Some(n) = args.parsed::<f64>("triangles-per-cell")? {
-        if !(n.is_finite() && n >= 1.0) {
-            return Err(CliError::usage(format!(
-                "--triangles-per-cell: {n} is not a number ≥ 1"
-            )));
-        }
-        options.triangles_per_cell = n;
-    }
-    if let Some(n) = args.parsed::<usize>("stem-iterations")? {
-        options.optimize.iterations = n;
-    }
-    if args.flag("no-attach") {
-        options.optimize.weights.image = 0.0;
-    }
-    Ok(options)
-}
+use dracostem::stem::{StemImage, StemReport, enhance};
 
 /// The STEM report as a JSON object (counts per stage).
 pub fn report_json(r: &StemReport) -> Json {
@@ -104,75 +52,18 @@ pub fn add_seconds(seconds: &mut Json, r: &StemReport) {
     seconds.push("stem", r.seconds);
 }
 
-/// The options of `enhance`.
-pub const SPECS: &[OptSpec] = &[
-    OptSpec {
-        name: "o",
-        takes_value: true,
-        help: "output mesh file (.ply, .vtu, .msh, .obj)",
-    },
-    OptSpec {
-        name: "background",
-        takes_value: true,
-        help: "background label of the image (default 1)",
-    },
-    OptSpec {
-        name: "ascii",
-        takes_value: false,
-        help: "write PLY as ASCII",
-    },
-    OptSpec {
-        name: "json",
-        takes_value: false,
-        help: "print counts and seconds per stage as one JSON object",
-    },
-    OptSpec {
-        name: "report",
-        takes_value: true,
-        help: "write the quality report (table, JSON, SVG) to DIR",
-    },
-];
-
-/// The help text of `enhance`.
-pub fn help() -> String {
-    let mut specs = help_lines(SPECS);
-    specs.push_str(&help_lines(STEM_SPECS));
-    format!(
-        "usage: dracostem enhance MESH.ply IMAGE -o OUT.(ply|vtu|msh|obj) [options]\n\n\
-         Enhances a tissue mesh (cell-complex PLY, e.g. from `dracostem mesh --method draco`\n\
-         or another mesher) with STEM against its label image: remeshed to a regular\n\
-         mesh, walls attached to the image boundaries, every move checked so that no\n\
-         new intersection appears (crossings the input comes with are reduced, not always\n\
-         removed: see `crossings_after_untangle` in --json).\n\n{specs}"
-    )
-}
-
-/// Runs `enhance` with the arguments after the command name.
-pub fn run(raw: &[String]) -> CliResult {
-    let all: Vec<OptSpec> = SPECS
-        .iter()
-        .chain(STEM_SPECS)
-        .map(|s| OptSpec {
-            name: s.name,
-            takes_value: s.takes_value,
-            help: s.help,
-        })
-        .collect();
-    let args = Args::parse(raw, &all)?;
-    args.expect_positional(&["MESH.ply", "IMAGE"])?;
-    let output = args
-        .value("o")
-        .ok_or_else(|| CliError::usage("missing -o OUT (the mesh file to write)"))?;
-    let output = Path::new(output);
+/// Runs `enhance`.
+pub fn run(args: &EnhanceArgs) -> CliResult {
+    let output = args.output.as_path();
     let format = Format::from_path(output)?;
-    let options = stem_options(&args)?;
-    let (mesh, read_seconds) = timed(|| read(Path::new(&args.positional[0])));
+    let options = args.stem.options();
+    let (mesh, read_seconds) = timed(|| read(&args.mesh));
     let mesh = mesh?;
-    let mut load_options = LoadOptions::default();
-    if let Some(bg) = args.parsed::<u32>("background")? {
-        load_options.background = bg;
-    }
-    let (volume, load_seconds) = timed(|| load(&args.positional[1], &load_options));
+    let load_options = LoadOptions {
+        background: args.background,
+        ..LoadOptions::default()
+    };
+    let (volume, load_seconds) = timed(|| load(&args.image, &load_options));
     let volume = volume?;
     let reporter = TerminalProgress::new();
     let callback = |step: &str, fraction: f64| reporter.report(step, fraction);
@@ -189,15 +80,15 @@ pub fn run(raw: &[String]) -> CliResult {
     let (enhanced, report) = enhanced?;
     let write_options = WriteOptions {
         cell_properties: None,
-        ascii: args.flag("ascii"),
+        ascii: args.ascii,
     };
     let (written, write_seconds) = timed(|| write_with(&enhanced, output, format, &write_options));
     written?;
-    if let Some(dir) = args.value("report") {
+    if let Some(dir) = &args.report {
         let name = output
             .file_name()
             .map_or_else(|| "mesh".into(), |n| n.to_string_lossy());
-        quality::write_report(&name, &enhanced, &volume, &adjacency, Path::new(dir))?;
+        quality::write_report(&name, &enhanced, &volume, &adjacency, dir)?;
     }
     let mut seconds = Json::object()
         .with("read", read_seconds)
@@ -216,7 +107,7 @@ pub fn run(raw: &[String]) -> CliResult {
         .with("crossing_triangle_pairs", report.crossing_triangle_pairs)
         .with("stem", report_json(&report))
         .with("seconds", seconds);
-    if args.flag("json") {
+    if args.json {
         println!("{}", summary.to_text());
     } else {
         println!(
