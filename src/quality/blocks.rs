@@ -2,6 +2,14 @@
 //! exact label image, exact mesh and corner records, built independently of the
 //! estimators: known-answer tests and benchmarks of the quality module (and of anything
 //! that consumes a mesh with its image).
+//!
+//! **Test and benchmark fixtures, not API.** The module is public (and `#[doc(hidden)]`)
+//! only because the integration tests (`tests/`) and the examples (`examples/`) can reach
+//! nothing else; it is not part of the documented interface and may change or go away in
+//! any release, semver notwithstanding. It is compiled into the library (a few hundred
+//! lines) rather than behind a cargo feature so that `cargo test` / `cargo clippy
+//! --all-targets` need no extra flags and the library is built once with the same
+//! features by the tests and by `cargo build`.
 
 use std::collections::HashMap;
 

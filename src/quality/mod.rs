@@ -15,6 +15,10 @@ mod topology;
 pub mod voxelize;
 pub mod walls;
 
+// Test and benchmark fixtures, public only so that the integration tests and examples
+// (which see the public items alone) can use them: hidden from the docs, not API, not
+// covered by semver. See the module's doc and ARCHITECTURE.md.
+#[doc(hidden)]
 pub mod blocks;
 #[cfg(test)]
 mod tests;
