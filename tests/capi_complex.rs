@@ -4,7 +4,7 @@
 
 mod capi_common;
 
-use capi_common::{c_image as image_of, options};
+use capi_common::{c_image as image_of, options, vertices_and_triangles};
 use dracostem::capi::complex::*;
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
@@ -47,29 +47,16 @@ fn layered_sphere() -> LabelVolume {
 type MeshArrays = (Vec<f64>, Vec<u32>, Vec<u32>);
 
 fn mesh_arrays(mesh: *const dracostem_mesh) -> MeshArrays {
-    unsafe {
-        let (mut xyz, mut nv) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_vertices(mesh, &mut xyz, &mut nv),
-            dracostem_status::Ok
-        );
-        let (mut ijk, mut nt) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangles(mesh, &mut ijk, &mut nt),
-            dracostem_status::Ok
-        );
-        let (mut cells, mut nc) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangle_cells(mesh, &mut cells, &mut nc),
-            dracostem_status::Ok
-        );
-        assert_eq!(nc, nt);
-        (
-            std::slice::from_raw_parts(xyz, 3 * nv).to_vec(),
-            std::slice::from_raw_parts(ijk, 3 * nt).to_vec(),
-            std::slice::from_raw_parts(cells, 2 * nt).to_vec(),
-        )
-    }
+    let (xyz, ijk) = vertices_and_triangles(mesh);
+    let nt = ijk.len() / 3;
+    let (mut cells, mut nc) = (ptr::null(), 0usize);
+    assert_eq!(
+        unsafe { dracostem_mesh_triangle_cells(mesh, &mut cells, &mut nc) },
+        dracostem_status::Ok
+    );
+    assert_eq!(nc, nt);
+    let cells = unsafe { std::slice::from_raw_parts(cells, 2 * nt) }.to_vec();
+    (xyz, ijk, cells)
 }
 
 fn tetrahedra(complex: *const dracostem_complex) -> Vec<u32> {

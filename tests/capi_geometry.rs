@@ -4,6 +4,9 @@
 //! curvature on spheres (≈ 1/R); cache invalidation by `dracostem_mesh_orient`; user cell
 //! values carried by the VTU and PLY writers.
 
+mod capi_common;
+
+use capi_common::c_mesh;
 use dracostem::capi::mesh::*;
 use dracostem::capi::status::*;
 use dracostem::mesh::TissueMesh;
@@ -27,25 +30,6 @@ fn box_blocks() -> Blocks {
 /// Label of block (i, j) of the box tissue (`Blocks::grid` numbering).
 fn label(i: usize, j: usize) -> u32 {
     (i + 3 * j) as u32 + 2
-}
-
-/// Creates a handle from the arrays of `mesh` with `dracostem_mesh_from_arrays`.
-fn handle(mesh: &TissueMesh) -> *mut dracostem_mesh {
-    let mut out = ptr::null_mut();
-    let status = unsafe {
-        dracostem_mesh_from_arrays(
-            mesh.vertices.as_flattened().as_ptr(),
-            mesh.vertices.len(),
-            mesh.triangles.as_flattened().as_ptr(),
-            mesh.triangle_cells.as_flattened().as_ptr(),
-            mesh.triangles.len(),
-            mesh.exterior,
-            ptr::null(),
-            &mut out,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    out
 }
 
 fn cell_labels(mesh: *const dracostem_mesh) -> Vec<u32> {
@@ -121,7 +105,7 @@ fn close3(a: [f64; 3], b: [f64; 3]) -> bool {
 
 #[test]
 fn box_tissue_cells_have_exact_volumes_areas_barycenters_and_neighbours() {
-    let mesh = handle(&block_mesh(&box_blocks()));
+    let mesh = c_mesh(&block_mesh(&box_blocks()));
     assert_eq!(unsafe { dracostem_mesh_check(mesh) }, dracostem_status::Ok);
     let labels = cell_labels(mesh);
     assert_eq!(labels, (2..8).collect::<Vec<u32>>());
@@ -149,7 +133,7 @@ fn box_tissue_cells_have_exact_volumes_areas_barycenters_and_neighbours() {
 
 #[test]
 fn box_tissue_walls_have_exact_pairs_areas_normals_and_centres() {
-    let mesh = handle(&block_mesh(&box_blocks()));
+    let mesh = c_mesh(&block_mesh(&box_blocks()));
     let walls = wall_geometry(mesh);
     let mut info = dracostem_mesh_summary::default();
     assert_eq!(
@@ -191,7 +175,7 @@ fn box_tissue_walls_have_exact_pairs_areas_normals_and_centres() {
 
 #[test]
 fn optional_outputs_null_checks_and_wrong_handles() {
-    let mesh = handle(&block_mesh(&box_blocks()));
+    let mesh = c_mesh(&block_mesh(&box_blocks()));
     unsafe {
         // Only the count and one array wanted.
         let (mut volumes, mut n) = (ptr::null(), 0usize);
@@ -278,7 +262,7 @@ fn orient_recomputes_the_cached_geometry() {
     for t in &mut inward.triangles {
         t.swap(1, 2);
     }
-    let mesh = handle(&inward);
+    let mesh = c_mesh(&inward);
     let before = cell_geometry(mesh);
     assert!(
         before.volumes.iter().all(|&v| v < 0.0),
@@ -401,7 +385,7 @@ fn two_spheres_have_outer_curvature_one_over_their_radius() {
     mesh.vertices.extend(&other.vertices);
     mesh.triangles.extend(&other.triangles);
     mesh.triangle_cells.extend(&other.triangle_cells);
-    let h = handle(&mesh);
+    let h = c_mesh(&mesh);
     let (mut vertices, mut normals, mut mean, mut gaussian, mut k, mut d, mut n) = (
         ptr::null(),
         ptr::null(),
@@ -483,7 +467,7 @@ fn two_spheres_have_outer_curvature_one_over_their_radius() {
 
 #[test]
 fn user_cell_values_go_into_vtu_and_ply() {
-    let mesh = handle(&block_mesh(&box_blocks()));
+    let mesh = c_mesh(&block_mesh(&box_blocks()));
     let dir = std::env::temp_dir().join(format!("dracostem-capi-geometry-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The cell volumes from the C API as a user value, cells in label order.
@@ -538,7 +522,7 @@ fn l_shaped_cells_on_a_subdivided_mesh() {
     let mut b = box_blocks();
     b.labels = vec![2, 2, 3, 2, 4, 4];
     let mesh = dracostem::quality::blocks::block_mesh_subdivided(&b, 3);
-    let h = handle(&mesh);
+    let h = c_mesh(&mesh);
     assert_eq!(unsafe { dracostem_mesh_check(h) }, dracostem_status::Ok);
     assert_eq!(cell_labels(h), [2, 3, 4]);
     let dz = Z[1] - Z[0];
@@ -594,7 +578,7 @@ fn sphere_pair(gap: f64) -> TissueMesh {
 
 /// The crossing pairs of `mesh` through the C API.
 fn crossing_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
-    let h = handle(mesh);
+    let h = c_mesh(mesh);
     let (mut pairs, mut n) = (ptr::null(), 0usize);
     unsafe {
         assert_eq!(

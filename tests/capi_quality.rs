@@ -5,7 +5,7 @@
 
 mod capi_common;
 
-use capi_common::{c_image, options};
+use capi_common::{c_image, c_mesh, options};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
@@ -20,25 +20,6 @@ use std::ptr;
 /// `src/quality/tests.rs`).
 fn cube_grid() -> Blocks {
     Blocks::grid([3, 3, 3], 1.75, 2.0)
-}
-
-fn c_mesh(blocks: &Blocks) -> *mut dracostem_mesh {
-    let mesh = block_mesh(blocks);
-    let mut out = ptr::null_mut();
-    let status = unsafe {
-        dracostem_mesh_from_arrays(
-            mesh.vertices.as_flattened().as_ptr(),
-            mesh.vertices.len(),
-            mesh.triangles.as_flattened().as_ptr(),
-            mesh.triangle_cells.as_flattened().as_ptr(),
-            mesh.triangles.len(),
-            mesh.exterior,
-            ptr::null(),
-            &mut out,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    out
 }
 
 /// The twelve scores (None: not available) of a quality computation.
@@ -73,7 +54,7 @@ fn scores(
 fn quality_from_the_tissue_the_image_or_both_gives_the_known_scores() {
     let blocks = cube_grid();
     let volume = block_image(&blocks, [19, 19, 19], 0.5);
-    let (image, mesh) = (c_image(&volume), c_mesh(&blocks));
+    let (image, mesh) = (c_image(&volume), c_mesh(&block_mesh(&blocks)));
     let mut tissue = ptr::null_mut();
     unsafe {
         assert_eq!(
@@ -118,7 +99,11 @@ fn quality_from_the_tissue_the_image_or_both_gives_the_known_scores() {
 fn an_image_that_is_not_the_tissues_is_refused() {
     let blocks = cube_grid();
     let volume = block_image(&blocks, [19, 19, 19], 0.5);
-    let (image, other, mesh) = (c_image(&volume), c_image(&volume), c_mesh(&blocks));
+    let (image, other, mesh) = (
+        c_image(&volume),
+        c_image(&volume),
+        c_mesh(&block_mesh(&blocks)),
+    );
     let options = options(&[]);
     unsafe {
         let mut tissue = ptr::null_mut();

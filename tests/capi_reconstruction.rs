@@ -3,67 +3,25 @@
 //! sheet of box cells, a single cell and a generated epidermis-only dome are reconstructed
 //! as sheets with every cell; a tissue with an inside by the volume complex, also step by
 //! step; a mesh from caller arrays reports no reconstruction; the 3D U-Net patch of the
-//! shared data lists its two cells without an image corner, with the reason.
+//! shared data meshes every cell (the two without an image corner anchored by box
+//! corners), so it lists no unmeshed cell.
 
+mod capi_common;
 mod data_common;
 
+use capi_common::{c_image, options};
 use dracostem::capi::complex::*;
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
 use dracostem::capi::status::*;
 use dracostem::capi::tissue::*;
+use dracostem::image::LabelVolume;
 use dracostem::image::derive::epidermis_only;
 use dracostem::image::synth::{SynthParams, dome_tissue};
-use dracostem::image::{LabelData, LabelVolume};
 use dracostem::quality::blocks::{Blocks, block_image};
 use std::ffi::{CStr, CString};
 use std::ptr;
-
-/// A C image of `volume` (16-bit labels, background 1).
-fn c_image(volume: &LabelVolume) -> *mut dracostem_image {
-    let labels: Vec<u16> = match volume.data() {
-        LabelData::U8(v) => v.iter().map(|&l| u16::from(l)).collect(),
-        LabelData::U16(v) => v.clone(),
-        LabelData::U32(v) => v.iter().map(|&l| l as u16).collect(),
-    };
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
-}
-
-fn options(method: &str) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    assert_eq!(
-        unsafe { dracostem_options_new(&mut o) },
-        dracostem_status::Ok
-    );
-    let (k, v) = (
-        CString::new("method").unwrap(),
-        CString::new(method).unwrap(),
-    );
-    assert_eq!(
-        unsafe { dracostem_options_set(o, k.as_ptr(), v.as_ptr()) },
-        dracostem_status::Ok
-    );
-    o
-}
 
 fn tissue(img: *mut dracostem_image) -> *mut dracostem_tissue {
     let mut t = ptr::null_mut();
@@ -116,7 +74,7 @@ fn mesh_report(
 ) -> (dracostem_reconstruction_summary, Vec<(u32, String)>) {
     let img = c_image(volume);
     let t = tissue(img);
-    let o = options(method);
+    let o = options(&[("method", method)]);
     let mut mesh = ptr::null_mut();
     let status = unsafe { dracostem_tissue_mesh(t, o, None, ptr::null_mut(), &mut mesh) };
     assert_eq!(status, dracostem_status::Ok, "{method}");

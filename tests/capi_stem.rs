@@ -3,64 +3,23 @@
 //! draco-stem, external meshes from arrays and from a PLY file (`dracostem_mesh_read`),
 //! and the validation of the `stem_*` option keys.
 
+mod capi_common;
+
+use capi_common::{c_image, options, vertices_and_triangles};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
 use dracostem::capi::status::*;
 use dracostem::capi::stem::*;
 use dracostem::capi::tissue::*;
-use dracostem::image::LabelVolume;
 use dracostem::image::synth::{SynthParams, dome_tissue};
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::ptr;
 
-/// A C image of `volume` (16-bit labels).
-fn image_of(volume: &LabelVolume) -> *mut dracostem_image {
-    let labels: Vec<u16> = (0..volume.len())
-        .map(|i| volume.data().get(i) as u16)
-        .collect();
-    let [nx, ny, nz] = volume.shape();
-    let [vx, vy, vz] = volume.voxel_size();
-    let mut img = ptr::null_mut();
-    let status = unsafe {
-        dracostem_image_from_buffer(
-            labels.as_ptr().cast(),
-            2,
-            nx,
-            ny,
-            nz,
-            vx,
-            vy,
-            vz,
-            ptr::null(),
-            &mut img,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
-    img
-}
-
-/// Options with `key = value` pairs set.
-fn options(pairs: &[(&str, &str)]) -> *mut dracostem_options {
-    let mut o = ptr::null_mut();
-    unsafe {
-        assert_eq!(dracostem_options_new(&mut o), dracostem_status::Ok);
-        for (key, value) in pairs {
-            let (k, v) = (CString::new(*key).unwrap(), CString::new(*value).unwrap());
-            assert_eq!(
-                dracostem_options_set(o, k.as_ptr(), v.as_ptr()),
-                dracostem_status::Ok,
-                "{key} = {value}"
-            );
-        }
-    }
-    o
-}
-
 /// The analysed tissue of the default small dome.
 fn tissue() -> *mut dracostem_tissue {
     let volume = dome_tissue(&SynthParams::default()).unwrap().volume;
-    let img = image_of(&volume);
+    let img = c_image(&volume);
     let mut tissue = ptr::null_mut();
     unsafe {
         let status = dracostem_tissue_new(img, ptr::null(), None, ptr::null_mut(), &mut tissue);
@@ -94,25 +53,6 @@ fn mesh_error(m: *const dracostem_mesh) -> String {
         .into_owned()
 }
 
-/// The vertex coordinates and triangles of a mesh, copied.
-fn arrays(mesh: *const dracostem_mesh) -> (Vec<f64>, Vec<u32>) {
-    unsafe {
-        let (mut xyz, mut n) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_vertices(mesh, &mut xyz, &mut n),
-            dracostem_status::Ok
-        );
-        let v = std::slice::from_raw_parts(xyz, 3 * n).to_vec();
-        let (mut tri, mut m) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangles(mesh, &mut tri, &mut m),
-            dracostem_status::Ok
-        );
-        let t = std::slice::from_raw_parts(tri, 3 * m).to_vec();
-        (v, t)
-    }
-}
-
 fn crossings(mesh: *const dracostem_mesh) -> usize {
     let (mut pairs, mut n) = (ptr::null(), 0usize);
     let status = unsafe { dracostem_mesh_crossing_pairs(mesh, &mut pairs, &mut n) };
@@ -131,7 +71,7 @@ fn report(mesh: *const dracostem_mesh) -> dracostem_stem_report {
 fn enhance_replaces_the_mesh_and_reports_every_stage() {
     let t = tissue();
     let mesh = mesh_of(t, "draco");
-    let (before, before_triangles) = arrays(mesh);
+    let (before, before_triangles) = vertices_and_triangles(mesh);
     let mut r = dracostem_stem_report::default();
     assert_eq!(
         unsafe { dracostem_mesh_stem_report(mesh, &mut r) },
@@ -140,7 +80,7 @@ fn enhance_replaces_the_mesh_and_reports_every_stage() {
     );
     let status = unsafe { dracostem_mesh_enhance(mesh, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::Ok, "{}", mesh_error(mesh));
-    let (after, after_triangles) = arrays(mesh);
+    let (after, after_triangles) = vertices_and_triangles(mesh);
     assert_ne!(before, after);
     let r = report(mesh);
     assert_eq!(r.triangles as usize, after_triangles.len() / 3);
@@ -169,7 +109,10 @@ fn draco_stem_method_gives_the_enhanced_draco_mesh() {
         let status = dracostem_mesh_enhance(stepwise, t, ptr::null(), None, ptr::null_mut());
         assert_eq!(status, dracostem_status::Ok);
     }
-    assert_eq!(arrays(one_call), arrays(stepwise));
+    assert_eq!(
+        vertices_and_triangles(one_call),
+        vertices_and_triangles(stepwise)
+    );
     assert_eq!(report(one_call).triangles, report(stepwise).triangles);
     unsafe {
         dracostem_mesh_free(one_call);
@@ -188,7 +131,7 @@ extern "C" fn cancel_in_optimize(step: *const c_char, _: f64, calls: *mut c_void
 fn a_cancelled_enhance_leaves_the_mesh_as_it_was() {
     let t = tissue();
     let mesh = mesh_of(t, "draco");
-    let before = arrays(mesh);
+    let before = vertices_and_triangles(mesh);
     let mut calls = 0usize;
     let status = unsafe {
         dracostem_mesh_enhance(
@@ -201,7 +144,7 @@ fn a_cancelled_enhance_leaves_the_mesh_as_it_was() {
     };
     assert_eq!(status, dracostem_status::Cancelled);
     assert!(calls > 0);
-    assert_eq!(arrays(mesh), before);
+    assert_eq!(vertices_and_triangles(mesh), before);
     unsafe {
         dracostem_mesh_free(mesh);
         dracostem_tissue_free(t);
@@ -277,7 +220,7 @@ fn stem_options_reach_the_enhancement() {
 fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     let t = tissue();
     let source = mesh_of(t, "draco");
-    let (xyz, tri) = arrays(source);
+    let (xyz, tri) = vertices_and_triangles(source);
     let cells: Vec<u32> = unsafe {
         let (mut c, mut n) = (ptr::null(), 0usize);
         assert_eq!(
@@ -321,7 +264,7 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     let mut read = ptr::null_mut();
     let status = unsafe { dracostem_mesh_read(path.as_ptr(), ptr::null(), &mut read) };
     assert_eq!(status, dracostem_status::Ok);
-    assert_eq!(arrays(read), (xyz.clone(), tri.clone()));
+    assert_eq!(vertices_and_triangles(read), (xyz.clone(), tri.clone()));
     let status = unsafe { dracostem_mesh_enhance(read, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::Ok, "{}", mesh_error(read));
     assert_eq!(report(read).crossing_triangle_pairs, 0);
@@ -350,7 +293,7 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
         )
     };
     assert_eq!(status, dracostem_status::Ok);
-    let before = arrays(open);
+    let before = vertices_and_triangles(open);
     let status = unsafe { dracostem_mesh_enhance(open, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::InvalidArgument);
     assert!(
@@ -358,7 +301,7 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
         "{}",
         mesh_error(open)
     );
-    assert_eq!(arrays(open), before);
+    assert_eq!(vertices_and_triangles(open), before);
     unsafe {
         dracostem_options_free(o);
         dracostem_mesh_free(open);

@@ -5,7 +5,7 @@
 //!   outer walls, which the vertex-mean star folded inside out (DRACO-Star failed);
 //! - the ovule crop: carving treated the box as the tissue surface and removed most cells
 //!   (Voronoi-Star meshed 21 of 50 cells, DRACO-Star 6); now every cell with an image
-//!   corner is kept (ovule 50 of 50, patch 103 of 105);
+//!   corner is kept (ovule 50 of 50, patch at least 103 of 105);
 //! - the cell convexity of the Voronoi-CDT mesh of the ovule is a real ratio (it saturated
 //!   at 0 on the 21 badly carved cells).
 
@@ -70,7 +70,11 @@ fn streaky_patch_meshes_with_draco_star_and_cdt() {
                 .unwrap_or_else(|e| panic!("seed {seed} {triangulation:?}: {e}"));
             assert_mesh_valid(&out.mesh);
             let cells = meshed_cells(&out);
-            // Every cell with an image corner (103: two cells have none).
+            // At least the 103 of 105 cells that have an image corner. The other two can
+            // only be anchored by box corners (`analysis::box_corners`, `draco::attach`);
+            // with the default options they are meshed too (capi_reconstruction and
+            // cli_mesh check 105), but this bound, over every seed and triangulation
+            // here, does not require them.
             assert!(
                 cells >= 103,
                 "seed {seed} {triangulation:?}: {cells} of 105 cells meshed"

@@ -1,5 +1,5 @@
 //! Helpers of the C API tests: a C image of a label volume, an options handle from
-//! key/value pairs, the vertex and triangle arrays of a mesh.
+//! key/value pairs, a C mesh of a `TissueMesh`, the vertex and triangle arrays of a mesh.
 
 #![allow(dead_code)]
 
@@ -8,6 +8,7 @@ use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
 use dracostem::capi::status::*;
 use dracostem::image::LabelVolume;
+use dracostem::mesh::TissueMesh;
 use std::ffi::CString;
 use std::ptr;
 
@@ -62,6 +63,25 @@ pub fn options(pairs: &[(&str, &str)]) -> *mut dracostem_options {
         }
     }
     o
+}
+
+/// A C mesh of the arrays of `mesh` (`dracostem_mesh_from_arrays`, no options).
+pub fn c_mesh(mesh: &TissueMesh) -> *mut dracostem_mesh {
+    let mut out = ptr::null_mut();
+    let status = unsafe {
+        dracostem_mesh_from_arrays(
+            mesh.vertices.as_flattened().as_ptr(),
+            mesh.vertices.len(),
+            mesh.triangles.as_flattened().as_ptr(),
+            mesh.triangle_cells.as_flattened().as_ptr(),
+            mesh.triangles.len(),
+            mesh.exterior,
+            ptr::null(),
+            &mut out,
+        )
+    };
+    assert_eq!(status, dracostem_status::Ok);
+    out
 }
 
 /// The vertex positions (3 per vertex) and triangles (3 per triangle) of a mesh.
