@@ -1394,8 +1394,9 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `stem_weight_planarization`, `stem_weight_epidermis_planarization`,
  * `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
  * `stem_attach_max_distance`, `stem_flip_passes`, `stem_flip_valence_weight`,
- * `stem_smoothing_iterations`, `stem_untangle_rounds` (see the README for their defaults
- * and meaning). An unknown key or a malformed value gives
+ * `stem_polish_iterations`, `stem_smoothing_iterations`, `stem_untangle_rounds`,
+ * `stem_untangle_reach`, `stem_require_embedded` (see the README for their defaults and
+ * meaning). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety
@@ -1546,7 +1547,10 @@ const char *dracostem_status_str(int32_t status);
  * report is readable with `dracostem_mesh_stem_report`; on failure or cancellation the
  * mesh is unchanged. A mesh that is not a valid tissue complex (open or inside-out cells,
  * a triangle with the same label on both sides...) fails with
- * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and a message naming what is wrong where.
+ * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and a message naming what is wrong where. When walls
+ * still intersect after the untangling, the call fails with `DRACOSTEM_STATUS_ALGORITHM`
+ * and a message naming the crossing walls, unless the option `stem_require_embedded` is
+ * false (then the mesh is returned and the report counts the intersecting pairs).
  *
  * # Safety
  * `mesh` must be a live mesh; `tissue` and `options` NULL or live; `progress` NULL or a

@@ -203,3 +203,30 @@ fn mesh_json_reports_every_patch_cell_meshed() {
     assert_eq!(json.get("cells").num() as usize, 105);
     assert!(unmeshed.is_empty(), "{unmeshed:?}");
 }
+
+#[test]
+fn mesh_refuses_crossing_walls_unless_allowed() {
+    // The 3D U-Net patch: DRACO-Star's reconstruction of this tiled crop is tangled
+    // (191 pairs) and STEM cannot untangle it.
+    let dir = temp_dir("mesh-crossings");
+    let image = cli_common::data_dir().join("derived/sample_patch_label.inr.gz");
+    let out = dir.join("patch.ply");
+    let refused = run(&["mesh", image.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(refused.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("intersecting triangle pairs") && stderr.contains("--allow-crossings"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "a refused mesh was written");
+    let json = parse(&run_ok(&[
+        "mesh",
+        image.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--allow-crossings",
+        "--json",
+    ]));
+    assert!(json.get("crossing_triangle_pairs").num() > 0.0);
+    assert!(out.exists());
+}

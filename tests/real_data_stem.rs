@@ -105,6 +105,9 @@ fn stem_on_p194_t2_keeps_every_cell_and_beats_draco_star() {
     let (before, after) =
         draco_stem("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz");
     eprintln!("p194-t2: {before} crossing pairs from DRACO-Star, {after} after STEM");
-    assert!(before > 0, "p194-t2: DRACO-Star has no crossing left to remove");
+    assert!(
+        before > 0,
+        "p194-t2: DRACO-Star has no crossing left to remove"
+    );
     assert_eq!(after, 0, "p194-t2: crossing pairs after STEM");
 }

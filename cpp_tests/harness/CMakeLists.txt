@@ -18,8 +18,8 @@
 #   table1_report                       table1.{csv,md}, table1_readme.md, table1_spider_p194_t2.svg
 #   crosscheck_openmesh_*               OpenMesh vs the library (checked method and baselines)
 #   crosscheck_cgal_*                   CGAL vs the library
-#   fem_tetgen_{generated,seg_2_ok}     the FEM-readiness claim, with the tetgen executable
-#                                       (and p194_t2 once the STEM rows are on)
+#   fem_tetgen_{generated,seg_2_ok,p194_t2}  the FEM-readiness claim, with the tetgen
+#                                       executable
 # Outputs go to <build>/cpp_tests/harness/table1/. `cmake --build . --target table1_readme`
 # prints the README table again from the CSV files of the last run.
 
@@ -142,11 +142,8 @@ function(dracostem_crosscheck check name image key)
   set_tests_properties(crosscheck_${check}_${name} PROPERTIES FIXTURES_REQUIRED table1_${image}
     LABELS harness TIMEOUT 600)
 endfunction()
-# The FEM-readiness check: seg_2_ok on the checked meshes (DRACO-STEM). p194-t2's DRACO
-# mesh comes with crossing pairs that STEM does not yet remove, so it is not checked. The
-# generated tissue's DRACO-STEM mesh tetrahedralizes but TetGen finds one 0.37 µm³ region
-# inside cell 31 that belongs to no cell (an open problem, README "Known limits"): the
-# generated tissue is checked on its DRACO-Star mesh until that is fixed.
+# The FEM-readiness check, on the checked meshes (DRACO-STEM): seg_2_ok, the generated
+# tissue and p194-t2 (STEM leaves none of the crossing pairs of its DRACO mesh).
 function(dracostem_fem image key)
   add_test(NAME fem_tetgen_${image}
     COMMAND harness fem "${_out}/${image}.${key}.dsm" "${_out}/${image}_fem"
@@ -154,8 +151,9 @@ function(dracostem_fem image key)
   set_tests_properties(fem_tetgen_${image} PROPERTIES FIXTURES_REQUIRED table1_${image}
     LABELS harness TIMEOUT 900)
 endfunction()
-dracostem_fem(seg_2_ok ${DRACOSTEM_HARNESS_CHECKED})
-dracostem_fem(generated draco_star)
+foreach(_image seg_2_ok generated p194_t2)
+  dracostem_fem(${_image} ${DRACOSTEM_HARNESS_CHECKED})
+endforeach()
 foreach(_image generated seg_2_ok)
   # The library's mesh (DRACO-STEM once STEM lands): every cell must be a closed 2-manifold.
   dracostem_crosscheck(openmesh ${_image} ${_image} ${DRACOSTEM_HARNESS_CHECKED} --expect-manifold)
@@ -167,6 +165,6 @@ foreach(_key idra_cgal idra_tetgen)
   dracostem_crosscheck(openmesh generated_${_key} generated ${_key})
   dracostem_crosscheck(cgal generated_${_key} generated ${_key})
 endforeach()
-# p194-t2's DRACO mesh, whose walls still cross (until STEM): every crossing pair the
-# library reports must intersect for CGAL too.
-dracostem_crosscheck(cgal p194_t2 p194_t2 ${DRACOSTEM_HARNESS_CHECKED})
+# p194-t2's DRACO-Star mesh, whose walls cross (89 pairs, which STEM removes): every
+# crossing pair the library reports must intersect for CGAL too.
+dracostem_crosscheck(cgal p194_t2 p194_t2 draco_star)

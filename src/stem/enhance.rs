@@ -461,7 +461,8 @@ fn not_embedded(mesh: &TissueMesh, crossings: &[[u32; 2]]) -> Error {
             "STEM could not untangle the mesh: {} intersecting triangle pairs are left, \
              between {} pairs of walls (cells {}{}); the mesh is not embedded, so not \
              FEM-ready. Set the STEM option require_embedded to false (C API key \
-             stem_require_embedded = false) to get it anyway",
+             stem_require_embedded = false, command line --allow-crossings) to get it \
+             anyway",
             crossings.len(),
             walls.len(),
             shown.join(", "),

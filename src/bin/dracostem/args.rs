@@ -273,6 +273,10 @@ pub struct StemArgs {
     /// STEM without the attachment to the image boundaries (the reference's forces only).
     #[arg(long)]
     pub no_attach: bool,
+    /// Write the STEM mesh even when walls still cross after the untangling (the JSON's
+    /// crossing_triangle_pairs counts them); by default such a mesh is refused.
+    #[arg(long)]
+    pub allow_crossings: bool,
 }
 
 impl StemArgs {
@@ -287,6 +291,7 @@ impl StemArgs {
         if self.no_attach {
             options.optimize.weights.image = 0.0;
         }
+        options.require_embedded = !self.allow_crossings;
         options
     }
 }
