@@ -393,12 +393,75 @@ pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
 
 /// The pairs (t, u), t < u, of intersecting triangles of `mesh` where t or u is one of
 /// `triangles`, sorted: the local check of a change that touched only these triangles.
+/// For a few triangles (at most a quarter of the mesh) the grid indexes only them and every
+/// triangle of the mesh is looked up in it — one pass over the mesh, no index of it to
+/// build and sort; for more, one [`TriangleIndex`] of the whole mesh.
 pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]> {
-    if triangles.is_empty() {
+    if triangles.is_empty() || mesh.vertices.is_empty() {
         return Vec::new();
     }
-    TriangleIndex::new(mesh)
-        .map_or_else(Vec::new, |index| index.crossings_involving(mesh, triangles))
+    if 4 * triangles.len() > mesh.triangles.len() {
+        return TriangleIndex::new(mesh)
+            .map_or_else(Vec::new, |index| index.crossings_involving(mesh, triangles));
+    }
+    let boxes: Vec<[Vec3; 2]> = triangles
+        .iter()
+        .map(|&t| bounding_box(mesh.triangle_points(t as usize)))
+        .collect();
+    let all = boxes.iter().copied().reduce(union_box).expect("not empty");
+    let extent = (0..3).map(|a| all[1][a] - all[0][a]).fold(0.0, f64::max);
+    let largest = boxes
+        .iter()
+        .map(|b| (0..3).map(|a| b[1][a] - b[0][a]).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    // Cells the size of the largest box side, at most 1024 along an axis.
+    let cell = largest.max(extent / 1024.0).max(f64::MIN_POSITIVE);
+    let grid = Grid {
+        origin: all[0],
+        cell,
+        dims: [0, 1, 2].map(|a| ((all[1][a] - all[0][a]) / cell) as usize + 1),
+    };
+    let mut keyed: Vec<(u64, u32)> = (0..triangles.len() as u32)
+        .flat_map(|i| grid.cells_of(boxes[i as usize]).map(move |k| (k, i)))
+        .collect();
+    keyed.sort_unstable();
+    let bucket = |key: u64| {
+        let start = keyed.partition_point(|x| x.0 < key);
+        let end = start + keyed[start..].partition_point(|x| x.0 == key);
+        &keyed[start..end]
+    };
+    let mut pairs: Vec<[u32; 2]> = (0..mesh.triangles.len() as u32)
+        .into_par_iter()
+        .flat_map_iter(|u| {
+            let mut found = Vec::new();
+            let bu = bounding_box(mesh.triangle_points(u as usize));
+            if boxes_overlap(bu, all) {
+                for key in grid.cells_of(bu) {
+                    for &(_, i) in bucket(key) {
+                        let (t, bt) = (triangles[i as usize], boxes[i as usize]);
+                        // Each pair decided once: in the cell of its boxes' low corner.
+                        let corner = [0, 1, 2].map(|k| bt[0][k].max(bu[0][k]));
+                        if t != u
+                            && boxes_overlap(bt, bu)
+                            && grid.key_of(corner) == key
+                            && triangles_intersect(
+                                mesh.triangles[t as usize],
+                                mesh.triangle_points(t as usize),
+                                mesh.triangles[u as usize],
+                                mesh.triangle_points(u as usize),
+                            )
+                        {
+                            found.push([t.min(u), t.max(u)]);
+                        }
+                    }
+                }
+            }
+            found
+        })
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }
 
 /// The smallest box containing boxes `a` and `b`.
@@ -588,5 +651,15 @@ mod tests {
             .filter(|p| some.contains(&p[0]) || some.contains(&p[1]))
             .collect();
         assert_eq!(crossings_involving(&sphere, &some), expected);
+        // A few triangles (the grid of the touched triangles only), some of them far apart.
+        let few: Vec<u32> = (0..sphere.triangles.len() as u32).step_by(97).collect();
+        assert!(4 * few.len() <= sphere.triangles.len());
+        let expected: Vec<[u32; 2]> = all
+            .iter()
+            .copied()
+            .filter(|p| few.contains(&p[0]) || few.contains(&p[1]))
+            .collect();
+        assert!(!expected.is_empty());
+        assert_eq!(crossings_involving(&sphere, &few), expected);
     }
 }

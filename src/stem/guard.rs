@@ -19,7 +19,7 @@
 
 use crate::geometry::vec::{Vec3, add, cross, dot, norm, scale, sub};
 use crate::mesh::TissueMesh;
-use crate::mesh::intersections::TriangleIndex;
+use crate::mesh::intersections::{TriangleIndex, crossings_involving};
 use crate::mesh::topology::Csr;
 
 /// Rounds a vertex is moved back halfway before it is put back where it was.
@@ -100,15 +100,27 @@ pub fn apply_moves_within(
     if moved.is_empty() {
         return stats;
     }
-    let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
-        return stats;
-    };
     let mut check = triangles_of(vertex_triangles, &moved);
+    // A batch moving much of the mesh: one index of it, its boxes covering the old and the
+    // proposed positions; a small batch: the local check, which indexes only the checked
+    // triangles (no index of the whole mesh to build and sort).
+    let index = if 4 * check.len() > mesh.triangles.len() {
+        let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
+            return stats;
+        };
+        Some(index)
+    } else {
+        None
+    };
+    let find = |mesh: &TissueMesh, triangles: &[u32]| match &index {
+        Some(index) => index.crossings_involving(mesh, triangles),
+        None => crossings_involving(mesh, triangles),
+    };
     let floors = Floors::new(mesh, &check);
     mesh.vertices.copy_from_slice(proposed);
     let mut halvings = vec![0u8; old.len()];
     loop {
-        let found = index.crossings_involving(mesh, &check);
+        let found = find(mesh, &check);
         let (inside, new): (Vec<[u32; 2]>, Vec<[u32; 2]>) = found
             .into_iter()
             .filter(|p| tolerated.binary_search(p).is_err())
@@ -162,7 +174,7 @@ pub fn apply_moves_within(
     }
     stats.shortened -= stats.rejected.min(stats.shortened);
     if !tolerated.is_empty() {
-        let still = index.crossings_involving(mesh, &tolerated_triangles(tolerated));
+        let still = find(mesh, &tolerated_triangles(tolerated));
         tolerated.retain(|p| still.binary_search(p).is_ok());
     }
     stats

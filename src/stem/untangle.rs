@@ -18,7 +18,7 @@ use super::forces::AttachTargets;
 use super::guard::{apply_moves, apply_moves_within};
 use super::skeleton::{Skeleton, VertexKind};
 use crate::Result;
-use crate::geometry::vec::{Vec3, add, scale, sub};
+use crate::geometry::vec::{Vec3, add, dot, scale, sub, triangle_cross};
 use crate::mesh::intersections::crossings_involving;
 use crate::mesh::{TissueMesh, Topology};
 use crate::progress::Progress;
@@ -42,10 +42,14 @@ pub struct UntangleReport {
 /// few tens of edges across: enough for the residual to fall below a hundredth of an edge).
 pub const RELAX_ITERATIONS: usize = 400;
 
+/// A wall's key: its two cell labels, ascending.
+fn key([a, b]: [u32; 2]) -> [u32; 2] {
+    if a < b { [a, b] } else { [b, a] }
+}
+
 /// The walls (sorted label pairs) of the triangles in `pairs`; at `level` ≥ 1, every wall
 /// of the cells (not the exterior) those walls separate, grown `level` times.
 fn tangled_walls(mesh: &TissueMesh, pairs: &[[u32; 2]], level: usize) -> Vec<[u32; 2]> {
-    let key = |[a, b]: [u32; 2]| if a < b { [a, b] } else { [b, a] };
     let mut walls: Vec<[u32; 2]> = pairs
         .iter()
         .flatten()
@@ -112,7 +116,6 @@ fn relaxed_vertices(
     walls: &[[u32; 2]],
     scope: RelaxScope,
 ) -> Vec<u32> {
-    let key = |[a, b]: [u32; 2]| if a < b { [a, b] } else { [b, a] };
     let in_walls: Vec<bool> = mesh
         .triangle_cells
         .iter()
@@ -143,13 +146,32 @@ pub struct Relaxation {
     pub pairs: Vec<[u32; 2]>,
 }
 
-/// The relaxation of the tangled walls of `mesh` (see the module documentation) around
-/// the intersecting triangles of `tolerated` (the mesh's current pairs) in `scope`; the
-/// moving corners that have an image position in `corners` (sorted by vertex) are put
-/// there. `None` when nothing would move or a triangle would lose its area. The mesh is
-/// left as it was.
+/// The connectivity a relaxation needs: the mesh's topology and skeleton (they do not
+/// depend on the vertex positions, so one serves every relaxation of the same mesh).
+pub struct Connectivity {
+    /// The mesh topology.
+    pub topo: Topology,
+    /// The vertex kinds and junction-line neighbours.
+    pub skeleton: Skeleton,
+}
+
+impl Connectivity {
+    /// The connectivity of `mesh`.
+    pub fn of(mesh: &TissueMesh) -> Connectivity {
+        let topo = mesh.topology();
+        let skeleton = Skeleton::new(mesh, &topo, None);
+        Connectivity { topo, skeleton }
+    }
+}
+
+/// The relaxation of the tangled walls of `mesh` (see the module documentation; `links`
+/// its connectivity) around the intersecting triangles of `tolerated` (the mesh's current
+/// pairs) in `scope`; the moving corners that have an image position in `corners` (sorted
+/// by vertex) are put there. `None` when nothing would move or a triangle would lose its
+/// area. The mesh is left as it was.
 pub fn relaxation(
     mesh: &mut TissueMesh,
+    links: &Connectivity,
     tolerated: &[[u32; 2]],
     corners: &[(u32, Vec3)],
     scope: RelaxScope,
@@ -158,10 +180,9 @@ pub fn relaxation(
     if tolerated.is_empty() {
         return None;
     }
-    let topo = mesh.topology();
-    let skeleton = Skeleton::new(mesh, &topo, None);
+    let (topo, skeleton) = (&links.topo, &links.skeleton);
     let walls = tangled_walls(mesh, tolerated, scope.level);
-    let moving = relaxed_vertices(mesh, &topo, &skeleton, &walls, scope);
+    let moving = relaxed_vertices(mesh, topo, skeleton, &walls, scope);
     if moving.is_empty() {
         return None;
     }
@@ -236,10 +257,14 @@ pub fn relax_tangled_walls(
     iterations: usize,
 ) -> usize {
     let start = tolerated.len();
+    if start == 0 {
+        return 0;
+    }
+    let links = Connectivity::of(mesh);
     loop {
         let mut best: Option<Relaxation> = None;
         for scope in RelaxScope::all(levels) {
-            let Some(r) = relaxation(mesh, tolerated, corners, scope, iterations) else {
+            let Some(r) = relaxation(mesh, &links, tolerated, corners, scope, iterations) else {
                 continue;
             };
             if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
@@ -265,14 +290,9 @@ fn flattened(mesh: &TissueMesh, triangles: &[u32]) -> bool {
     triangles.iter().any(|&t| {
         let [a, b, c] = mesh.triangles[t as usize].map(|v| mesh.vertices[v as usize]);
         let (u, w) = (sub(b, a), sub(c, a));
-        let n = [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ];
-        let scale2 =
-            (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).max(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        n[0] * n[0] + n[1] * n[1] + n[2] * n[2] <= 1e-20 * scale2 * scale2
+        let n = triangle_cross(a, b, c);
+        let scale2 = dot(u, u).max(dot(w, w));
+        dot(n, n) <= 1e-20 * scale2 * scale2
     })
 }
 
@@ -324,7 +344,6 @@ pub fn untangle(
     };
     let topo = mesh.topology();
     let skeleton = Skeleton::new(mesh, &topo, None);
-    let max = reach;
     let mut step = 0.7;
     let mut rings = 1;
     for round in 0..rounds {
@@ -368,8 +387,8 @@ pub fn untangle(
             );
             let labels = topo.vertex_labels.row(v);
             let target = targets.and_then(|t| match *labels {
-                [a, b] => t.wall([a, b], x, max),
-                [a, b, c] => t.junction([a, b, c], x, max),
+                [a, b] => t.wall([a, b], x, reach),
+                [a, b, c] => t.junction([a, b, c], x, reach),
                 _ => None,
             });
             let goal = match target {
