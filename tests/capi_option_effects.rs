@@ -121,6 +121,23 @@ struct MeshCopy {
     cells: Vec<u32>,
 }
 
+impl MeshCopy {
+    /// The same tissue with every triangle on vertices of its own (coincident vertices
+    /// not shared): what `stem_repair` welds back.
+    fn unwelded(&self) -> MeshCopy {
+        let vertices = self
+            .triangles
+            .iter()
+            .flat_map(|&v| self.vertices[3 * v as usize..3 * v as usize + 3].to_vec())
+            .collect();
+        MeshCopy {
+            vertices,
+            triangles: (0..self.triangles.len() as u32).collect(),
+            cells: self.cells.clone(),
+        }
+    }
+}
+
 /// The DRACO mesh of the dome without untangling (some crossing walls): the STEM input.
 fn stem_input(tissue: *const dracostem_tissue) -> MeshCopy {
     let mesh = pipeline_mesh(tissue, &[("method", "draco"), ("untangle", "false")]);
@@ -337,6 +354,18 @@ fn every_option_key_changes_the_result_of_its_call() {
         (dracostem_status::Algorithm, input.vertices.len() / 3)
     );
     covered.insert("stem_require_embedded");
+    // Unwelded, the input is not a tissue (its cells are open); repaired, it is.
+    let unwelded = input.unwelded();
+    assert_eq!(
+        enhance_status(&unwelded, tissue, BASE_STEM).0,
+        dracostem_status::InvalidArgument
+    );
+    let repair = with(BASE_STEM, &[], &[("stem_repair", "true")]);
+    assert_eq!(
+        enhance_status(&unwelded, tissue, &repair).0,
+        dracostem_status::Ok
+    );
+    covered.insert("stem_repair");
     unsafe {
         dracostem_tissue_free(tissue);
         dracostem_image_free(image);

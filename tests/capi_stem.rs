@@ -312,3 +312,93 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A mesh exported cell by cell (every cell's surface on vertices of its own, each inner
+/// wall listed by both its cells) is refused as it is and enhanced with `stem_repair`.
+#[test]
+fn a_mesh_exported_cell_by_cell_is_enhanced_with_the_repair_option() {
+    let t = tissue();
+    let source = mesh_of(t, "draco");
+    let (xyz, tri) = vertices_and_triangles(source);
+    let cells: Vec<u32> = unsafe {
+        let (mut c, mut n) = (ptr::null(), 0usize);
+        assert_eq!(
+            dracostem_mesh_triangle_cells(source, &mut c, &mut n),
+            dracostem_status::Ok
+        );
+        std::slice::from_raw_parts(c, 2 * n).to_vec()
+    };
+    // Explode: three vertices per triangle side, the inner walls twice.
+    let (mut ex_xyz, mut ex_tri, mut ex_cells) = (Vec::new(), Vec::new(), Vec::new());
+    let mut inner = 0;
+    for k in 0..tri.len() / 3 {
+        let corners = [tri[3 * k], tri[3 * k + 1], tri[3 * k + 2]];
+        let (a, b) = (cells[2 * k], cells[2 * k + 1]);
+        let sides: &[([usize; 3], [u32; 2])] = if b == 1 {
+            &[([0, 1, 2], [a, b])]
+        } else {
+            inner += 1;
+            &[([0, 1, 2], [a, b]), ([0, 2, 1], [b, a])]
+        };
+        for (order, labels) in sides {
+            for &i in order {
+                let v = corners[i] as usize;
+                ex_tri.push((ex_xyz.len() / 3) as u32);
+                ex_xyz.extend_from_slice(&xyz[3 * v..3 * v + 3]);
+            }
+            ex_cells.extend_from_slice(labels);
+        }
+    }
+    let exploded = || {
+        let mut m = ptr::null_mut();
+        let status = unsafe {
+            dracostem_mesh_from_arrays(
+                ex_xyz.as_ptr(),
+                ex_xyz.len() / 3,
+                ex_tri.as_ptr(),
+                ex_cells.as_ptr(),
+                ex_tri.len() / 3,
+                1,
+                ptr::null(),
+                &mut m,
+            )
+        };
+        assert_eq!(status, dracostem_status::Ok);
+        m
+    };
+    let refused = exploded();
+    let status = unsafe { dracostem_mesh_enhance(refused, t, ptr::null(), None, ptr::null_mut()) };
+    assert_eq!(status, dracostem_status::InvalidArgument);
+    assert!(
+        mesh_error(refused).contains("stem_repair"),
+        "{}",
+        mesh_error(refused)
+    );
+    assert_eq!(
+        vertices_and_triangles(refused),
+        (ex_xyz.clone(), ex_tri.clone())
+    );
+
+    let repaired = exploded();
+    let o = options(&[("stem_repair", "true")]);
+    let status = unsafe { dracostem_mesh_enhance(repaired, t, o, None, ptr::null_mut()) };
+    assert_eq!(status, dracostem_status::Ok, "{}", mesh_error(repaired));
+    let r = report(repaired);
+    assert_eq!(
+        r.repair_welded_vertices as usize,
+        ex_xyz.len() / 3 - xyz.len() / 3
+    );
+    assert_eq!(r.repair_removed_triangles, inner);
+    let direct = mesh_of(t, "draco");
+    let status = unsafe { dracostem_mesh_enhance(direct, t, ptr::null(), None, ptr::null_mut()) };
+    assert_eq!(status, dracostem_status::Ok);
+    assert_eq!(r.cells, report(direct).cells);
+    unsafe {
+        dracostem_mesh_free(refused);
+        dracostem_mesh_free(repaired);
+        dracostem_mesh_free(direct);
+        dracostem_mesh_free(source);
+        dracostem_options_free(o);
+        dracostem_tissue_free(t);
+    }
+}

@@ -30,10 +30,11 @@ fn version_and_help() {
 
 #[test]
 fn help_lists_every_option_of_every_command() {
-    const STEM: [&str; 4] = [
+    const STEM: [&str; 5] = [
         "--edge-length",
         "--triangles-per-cell",
         "--stem-iterations",
+        "--allow-crossings",
         "--no-attach",
     ];
     let options: [(&str, &[&str]); 5] = [
@@ -73,7 +74,7 @@ fn help_lists_every_option_of_every_command() {
         ),
         (
             "enhance",
-            &["-o", "--background", "--ascii", "--json", "--report"],
+            &["-o", "--background", "--ascii", "--json", "--report", "--repair"],
         ),
         ("quality", &["--json", "--background", "--report"]),
     ];

@@ -391,6 +391,9 @@ pub fn crossing_triangle_pairs(mesh: &TissueMesh) -> Vec<[u32; 2]> {
     TriangleIndex::new(mesh).map_or_else(Vec::new, |index| index.all_crossings(mesh))
 }
 
+/// Largest grid of the local check indexed by a dense table of cell starts (1 MB).
+const DENSE_CELLS: usize = 1 << 18;
+
 /// The pairs (t, u), t < u, of intersecting triangles of `mesh` where t or u is one of
 /// `triangles`, sorted: the local check of a change that touched only these triangles.
 /// For a few triangles (at most a quarter of the mesh) the grid indexes only them and every
@@ -425,10 +428,26 @@ pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]
         .flat_map(|i| grid.cells_of(boxes[i as usize]).map(move |k| (k, i)))
         .collect();
     keyed.sort_unstable();
-    let bucket = |key: u64| {
-        let start = keyed.partition_point(|x| x.0 < key);
-        let end = start + keyed[start..].partition_point(|x| x.0 == key);
-        &keyed[start..end]
+    // Most lookups land in empty cells: a dense table of cell starts finds them in O(1)
+    // when the grid is small enough, else a binary search.
+    let cells = grid.dims.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
+    let dense: Option<Vec<u32>> = cells.filter(|&n| n <= DENSE_CELLS).map(|n| {
+        let mut starts = vec![0u32; n + 1];
+        for &(k, _) in &keyed {
+            starts[k as usize + 1] += 1;
+        }
+        for c in 0..n {
+            starts[c + 1] += starts[c];
+        }
+        starts
+    });
+    let bucket = |key: u64| match &dense {
+        Some(starts) => &keyed[starts[key as usize] as usize..starts[key as usize + 1] as usize],
+        None => {
+            let start = keyed.partition_point(|x| x.0 < key);
+            let end = start + keyed[start..].partition_point(|x| x.0 == key);
+            &keyed[start..end]
+        }
     };
     let mut pairs: Vec<[u32; 2]> = (0..mesh.triangles.len() as u32)
         .into_par_iter()

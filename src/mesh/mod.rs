@@ -8,6 +8,7 @@ pub mod intersections;
 pub mod invariants;
 pub mod orient;
 pub mod properties;
+pub mod repair;
 #[cfg(test)]
 pub(crate) mod test_meshes;
 pub mod topology;

@@ -1,6 +1,7 @@
 //! [`enhance`]: the STEM stages in order, with their options and per-stage report.
 //!
-//! 1. check: the input must be a valid tissue complex (`mesh::invariants`);
+//! 1. check: the input must be a valid tissue complex (`mesh::invariants`), optionally
+//!    repaired first ([`StemOptions::repair`], `mesh::repair`);
 //! 2. split: 1→4 midpoint subdivision (reference `split`);
 //! 3. remesh: isotropic remeshing to the target edge length, junction lines kept
 //!    ([`super::remesh`]);
@@ -39,6 +40,7 @@ use crate::analysis::Corner;
 use crate::geometry::vec::{Vec3, add, distance, scale, triangle_area};
 use crate::image::LabelVolume;
 use crate::mesh::intersections::crossing_triangle_pairs;
+use crate::mesh::repair::{RepairReport, repair};
 use crate::mesh::{TissueMesh, invariants};
 use crate::progress::Progress;
 use crate::{Error, ErrorKind, Result};
@@ -94,6 +96,10 @@ pub struct StemOptions {
     /// is not embedded and FEM meshers refuse it. False returns it, with the count in
     /// [`StemReport::crossing_triangle_pairs`].
     pub require_embedded: bool,
+    /// Repair the input first (`mesh::repair`: weld coincident vertices, keep walls listed
+    /// once per cell once, drop what that degenerates and unused vertices) — for meshes
+    /// exported cell by cell; default false (an invalid input is an error).
+    pub repair: bool,
 }
 
 impl Default for StemOptions {
@@ -112,6 +118,7 @@ impl Default for StemOptions {
             untangle_rounds: 20,
             untangle_reach: 8.0,
             require_embedded: true,
+            repair: false,
         }
     }
 }
@@ -121,6 +128,8 @@ impl Default for StemOptions {
 pub struct StemReport {
     /// The target edge length used, µm.
     pub edge_length: f64,
+    /// What the repair of the input changed (all zero without [`StemOptions::repair`]).
+    pub repair: RepairReport,
     /// Intersecting triangle pairs of the input mesh.
     pub input_crossings: usize,
     /// Untangling of the crossings the input came with, after the remeshing (where the
@@ -291,10 +300,24 @@ pub fn enhance_observed(
     };
     let start = Instant::now();
     validate(options)?;
+    let (repaired, repair_report) = if options.repair {
+        let (m, r) = repair(mesh);
+        (Some(m), r)
+    } else {
+        (None, RepairReport::default())
+    };
+    let mesh = repaired.as_ref().unwrap_or(mesh);
     invariants::check(mesh).map_err(|e| {
+        let hint = if options.repair {
+            ""
+        } else {
+            " (the STEM option repair — C API key stem_repair, command line enhance \
+             --repair — welds coincident vertices and keeps a wall listed once per cell \
+             once)"
+        };
         Error::new(
             ErrorKind::InvalidArgument,
-            format!("STEM needs a valid tissue mesh: {}", e.message),
+            format!("STEM needs a valid tissue mesh: {}{hint}", e.message),
         )
     })?;
     if let Some(img) = image {
@@ -310,6 +333,7 @@ pub fn enhance_observed(
         edge_length: options
             .edge_length
             .unwrap_or_else(|| automatic_edge_length(mesh, options.triangles_per_cell)),
+        repair: repair_report,
         ..StemReport::default()
     };
     let mut work = mesh.clone();

@@ -12,6 +12,7 @@
 //! - [`untangle`]: vertex by vertex towards the mean of their neighbours and their image
 //!   target, a few steps at a time, the moves guarded outside the tangled region.
 
+use rayon::prelude::*;
 use std::time::Instant;
 
 use super::forces::AttachTargets;
@@ -203,8 +204,11 @@ pub fn relaxation(
         Err(_) => true,
     });
     for _ in 0..iterations {
+        // Jacobi: every vertex from the previous positions, so in parallel and the same
+        // at any thread count.
         let next: Vec<Vec3> = free
-            .iter()
+            .par_iter()
+            .with_min_len(256)
             .map(|&v| {
                 let v = v as usize;
                 let nbrs = match skeleton.kind(v) {

@@ -321,6 +321,10 @@ pub struct EnhanceArgs {
     /// Write the quality report (table, JSON, SVG) to DIR.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
+    /// Repair the mesh first: weld coincident vertices and keep each wall once (for meshes
+    /// exported cell by cell); the JSON's `repair` counts what changed.
+    #[arg(long)]
+    pub repair: bool,
     /// The STEM options.
     #[command(flatten)]
     pub stem: StemArgs,

@@ -35,6 +35,14 @@ pub fn report_json(r: &StemReport) -> Json {
                 .with("flips", r.optimize.flips),
         )
         .with("crossings_after_untangle", r.untangle.crossings_after)
+        .with(
+            "repair",
+            Json::object()
+                .with("welded_vertices", r.repair.welded_vertices)
+                .with("degenerate_triangles", r.repair.degenerate_triangles)
+                .with("duplicate_triangles", r.repair.duplicate_triangles)
+                .with("unused_vertices", r.repair.unused_vertices),
+        )
 }
 
 /// Seconds of each STEM stage, with keys prefixed `stem_`, added to `seconds`.
@@ -56,7 +64,8 @@ pub fn add_seconds(seconds: &mut Json, r: &StemReport) {
 pub fn run(args: &EnhanceArgs) -> CliResult {
     let output = args.output.as_path();
     let format = Format::from_path(output)?;
-    let options = args.stem.options();
+    let mut options = args.stem.options();
+    options.repair = args.repair;
     let (mesh, read_seconds) = timed(|| read(&args.mesh));
     let mesh = mesh?;
     let load_options = LoadOptions {
