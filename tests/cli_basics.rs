@@ -74,7 +74,14 @@ fn help_lists_every_option_of_every_command() {
         ),
         (
             "enhance",
-            &["-o", "--background", "--ascii", "--json", "--report", "--repair"],
+            &[
+                "-o",
+                "--background",
+                "--ascii",
+                "--json",
+                "--report",
+                "--repair",
+            ],
         ),
         ("quality", &["--json", "--background", "--report"]),
     ];
