@@ -45,6 +45,10 @@ const FAMILIES: [&str; 10] = [
 /// DRACO meshes are refused as not untangled, or DRACO itself fails).
 const STEM_MESHES_MEASURED: usize = 27;
 
+/// Of those, the meshes made from a DRACO mesh whose walls cross (all crossings removed),
+/// as measured.
+const STEM_UNTANGLED_MEASURED: usize = 3;
+
 /// Seeds per family.
 const CASES_PER_FAMILY: u64 = 4;
 
@@ -288,6 +292,8 @@ struct Tally {
     stem_meshes: usize,
     /// DRACO-STEM runs refused because walls were left intersecting.
     stem_not_embedded: usize,
+    /// DRACO-STEM meshes (embedded) made from a DRACO mesh with crossing walls.
+    stem_untangled: usize,
 }
 
 /// Runs the three pipelines on `image`, checking each outcome (STEM's mesh must have no
@@ -344,6 +350,9 @@ fn run_case(image: &LabelVolume, what: &str, tally: &mut Tally) {
                     );
                     tally.meshes += 1;
                     tally.stem_meshes += 1;
+                    if report.input_crossings > 0 {
+                        tally.stem_untangled += 1;
+                    }
                 }
                 Err(e) => {
                     assert!(
@@ -395,8 +404,8 @@ fn run_all() -> (Vec<String>, Tally) {
 /// Every case: a valid mesh (invariants, image labels; after STEM no crossing triangle
 /// pair) or a clear error, never a panic. STEM refuses (an `Algorithm` error naming the
 /// crossing walls) the tissues whose DRACO mesh it cannot untangle — cells a few voxels
-/// across; the count of STEM meshes is bounded below by the measured count, so that a
-/// change refusing more shows here.
+/// across; the counts of STEM meshes, and of those whose DRACO input had crossing walls,
+/// are bounded below by the measured counts, so that a change refusing more shows here.
 #[test]
 fn random_small_volumes_give_a_valid_mesh_or_a_clear_error() {
     let (failures, tally) = run_all();
@@ -411,5 +420,10 @@ fn random_small_volumes_give_a_valid_mesh_or_a_clear_error() {
         tally.stem_meshes >= STEM_MESHES_MEASURED,
         "{} DRACO-STEM meshes, {STEM_MESHES_MEASURED} measured ({tally:?})",
         tally.stem_meshes
+    );
+    assert!(
+        tally.stem_untangled >= STEM_UNTANGLED_MEASURED,
+        "{} DRACO-STEM meshes untangled, {STEM_UNTANGLED_MEASURED} measured ({tally:?})",
+        tally.stem_untangled
     );
 }
