@@ -92,7 +92,10 @@ fn per_cell_accuracy(
             outer.extend(pair.iter().copied().filter(|&l| l != mesh.exterior));
         }
     }
-    let margin = |l: u32| cells.iter().any(|c| c.label == l && c.at_margin);
+    let by_label: std::collections::BTreeMap<u32, &dracostem::analysis::CellStats> =
+        cells.iter().map(|c| (c.label, c)).collect();
+    let volume_of = |l: u32| by_label.get(&l).map_or(0.0, |c| c.volume);
+    let margin = |l: u32| by_label.get(&l).is_some_and(|c| c.at_margin);
     let class = |l: u32| match (margin(l), outer.contains(&l)) {
         (true, _) => "cut by the box",
         (false, true) => "outer",
@@ -104,16 +107,10 @@ fn per_cell_accuracy(
         .zip(&acc.values)
         .map(|(l, a)| (*a, *l))
         .collect();
-    let loss_of = |&(a, l): &(f64, u32)| {
-        (1.0 - a)
-            * cells
-                .iter()
-                .find(|c| c.label == l)
-                .map_or(0.0, |c| c.volume)
-    };
+    let loss_of = |&(a, l): &(f64, u32)| (1.0 - a) * volume_of(l);
     worst.sort_by(|a, b| loss_of(b).total_cmp(&loss_of(a)));
     for &(a, l) in worst.iter().take(12) {
-        let c = cells.iter().find(|c| c.label == l).unwrap();
+        let c = by_label[&l];
         let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
         for (t, pair) in mesh.triangles.iter().zip(&mesh.triangle_cells) {
             if pair.contains(&l) {
@@ -134,12 +131,6 @@ fn per_cell_accuracy(
             hi
         );
     }
-    let volume_of = |l: u32| {
-        cells
-            .iter()
-            .find(|c| c.label == l)
-            .map_or(0.0, |c| c.volume)
-    };
     let total: f64 = acc.labels.iter().map(|&l| volume_of(l)).sum();
     for name in ["cut by the box", "outer", "inner"] {
         let (mut loss, mut vol) = (0.0, 0.0);

@@ -9,7 +9,9 @@
 
 mod capi_common;
 
-use capi_common::{c_image, image_with, options, vertices_and_triangles};
+use capi_common::{
+    c_image, c_mesh_of, image_with, options, triangle_cells, vertices_and_triangles,
+};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
@@ -142,49 +144,42 @@ impl MeshCopy {
 fn stem_input(tissue: *const dracostem_tissue) -> MeshCopy {
     let mesh = pipeline_mesh(tissue, &[("method", "draco"), ("untangle", "false")]);
     let (vertices, triangles) = vertices_and_triangles(mesh);
-    unsafe {
-        let (mut cells, mut n) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangle_cells(mesh, &mut cells, &mut n),
-            dracostem_status::Ok
-        );
-        let cells = std::slice::from_raw_parts(cells, 2 * n).to_vec();
-        dracostem_mesh_free(mesh);
-        MeshCopy {
-            vertices,
-            triangles,
-            cells,
-        }
+    let cells = triangle_cells(mesh);
+    unsafe { dracostem_mesh_free(mesh) };
+    MeshCopy {
+        vertices,
+        triangles,
+        cells,
     }
 }
 
-/// `dracostem_mesh_enhance` of a mesh of `input` with `pairs`.
+/// `dracostem_mesh_enhance` of a mesh of `input` with `pairs`: its status and the mesh's
+/// vertices and triangles after the call.
+fn enhance_call(
+    input: &MeshCopy,
+    tissue: *const dracostem_tissue,
+    pairs: Pairs,
+) -> (dracostem_status, (Vec<f64>, Vec<u32>)) {
+    let o = options(pairs);
+    let mesh = c_mesh_of(&input.vertices, &input.triangles, &input.cells, 1);
+    unsafe {
+        let status = dracostem_mesh_enhance(mesh, tissue, o, None, ptr::null_mut());
+        let out = vertices_and_triangles(mesh);
+        dracostem_mesh_free(mesh);
+        dracostem_options_free(o);
+        (status, out)
+    }
+}
+
+/// The enhanced mesh of `input` with `pairs` (the call must succeed).
 fn enhanced(
     input: &MeshCopy,
     tissue: *const dracostem_tissue,
     pairs: Pairs,
 ) -> (Vec<f64>, Vec<u32>) {
-    let o = options(pairs);
-    unsafe {
-        let mut mesh = ptr::null_mut();
-        let status = dracostem_mesh_from_arrays(
-            input.vertices.as_ptr(),
-            input.vertices.len() / 3,
-            input.triangles.as_ptr(),
-            input.cells.as_ptr(),
-            input.triangles.len() / 3,
-            1,
-            ptr::null(),
-            &mut mesh,
-        );
-        assert_eq!(status, dracostem_status::Ok);
-        let status = dracostem_mesh_enhance(mesh, tissue, o, None, ptr::null_mut());
-        assert_eq!(status, dracostem_status::Ok, "{pairs:?}");
-        let out = vertices_and_triangles(mesh);
-        dracostem_mesh_free(mesh);
-        dracostem_options_free(o);
-        out
-    }
+    let (status, out) = enhance_call(input, tissue, pairs);
+    assert_eq!(status, dracostem_status::Ok, "{pairs:?}");
+    out
 }
 
 /// The status of `dracostem_mesh_enhance` on a mesh of `input` with `pairs`, and the
@@ -194,26 +189,8 @@ fn enhance_status(
     tissue: *const dracostem_tissue,
     pairs: Pairs,
 ) -> (dracostem_status, usize) {
-    let o = options(pairs);
-    unsafe {
-        let mut mesh = ptr::null_mut();
-        let status = dracostem_mesh_from_arrays(
-            input.vertices.as_ptr(),
-            input.vertices.len() / 3,
-            input.triangles.as_ptr(),
-            input.cells.as_ptr(),
-            input.triangles.len() / 3,
-            1,
-            ptr::null(),
-            &mut mesh,
-        );
-        assert_eq!(status, dracostem_status::Ok);
-        let status = dracostem_mesh_enhance(mesh, tissue, o, None, ptr::null_mut());
-        let vertices = vertices_and_triangles(mesh).0.len() / 3;
-        dracostem_mesh_free(mesh);
-        dracostem_options_free(o);
-        (status, vertices)
-    }
+    let (status, (vertices, _)) = enhance_call(input, tissue, pairs);
+    (status, vertices.len() / 3)
 }
 
 /// One case: a key, a value with an effect, and the context both sides are run in.

@@ -5,7 +5,7 @@
 
 mod capi_common;
 
-use capi_common::{c_image, options, vertices_and_triangles};
+use capi_common::{c_image, c_mesh_of, options, triangle_cells, vertices_and_triangles};
 use dracostem::capi::image::*;
 use dracostem::capi::mesh::*;
 use dracostem::capi::options::*;
@@ -221,28 +221,8 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     let t = tissue();
     let source = mesh_of(t, "draco");
     let (xyz, tri) = vertices_and_triangles(source);
-    let cells: Vec<u32> = unsafe {
-        let (mut c, mut n) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangle_cells(source, &mut c, &mut n),
-            dracostem_status::Ok
-        );
-        std::slice::from_raw_parts(c, 2 * n).to_vec()
-    };
-    let mut from_arrays = ptr::null_mut();
-    let status = unsafe {
-        dracostem_mesh_from_arrays(
-            xyz.as_ptr(),
-            xyz.len() / 3,
-            tri.as_ptr(),
-            cells.as_ptr(),
-            tri.len() / 3,
-            1,
-            ptr::null(),
-            &mut from_arrays,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
+    let cells = triangle_cells(source);
+    let from_arrays = c_mesh_of(&xyz, &tri, &cells, 1);
     let status = unsafe {
         dracostem_mesh_enhance(from_arrays, ptr::null(), ptr::null(), None, ptr::null_mut())
     };
@@ -279,20 +259,8 @@ fn external_meshes_from_arrays_and_files_are_enhanced_without_an_image() {
     assert_ne!(status, dracostem_status::Ok);
     assert!(none.is_null());
     assert!(!error(o).is_empty());
-    let mut open = ptr::null_mut();
-    let status = unsafe {
-        dracostem_mesh_from_arrays(
-            xyz.as_ptr(),
-            xyz.len() / 3,
-            tri.as_ptr(),
-            cells.as_ptr(),
-            tri.len() / 3 - 1,
-            1,
-            ptr::null(),
-            &mut open,
-        )
-    };
-    assert_eq!(status, dracostem_status::Ok);
+    // The last triangle left out: an open cell.
+    let open = c_mesh_of(&xyz, &tri[..tri.len() - 3], &cells[..cells.len() - 2], 1);
     let before = vertices_and_triangles(open);
     let status = unsafe { dracostem_mesh_enhance(open, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::InvalidArgument);
@@ -320,14 +288,7 @@ fn a_mesh_exported_cell_by_cell_is_enhanced_with_the_repair_option() {
     let t = tissue();
     let source = mesh_of(t, "draco");
     let (xyz, tri) = vertices_and_triangles(source);
-    let cells: Vec<u32> = unsafe {
-        let (mut c, mut n) = (ptr::null(), 0usize);
-        assert_eq!(
-            dracostem_mesh_triangle_cells(source, &mut c, &mut n),
-            dracostem_status::Ok
-        );
-        std::slice::from_raw_parts(c, 2 * n).to_vec()
-    };
+    let cells = triangle_cells(source);
     // Explode: three vertices per triangle side, the inner walls twice.
     let (mut ex_xyz, mut ex_tri, mut ex_cells) = (Vec::new(), Vec::new(), Vec::new());
     let mut inner = 0;
@@ -349,23 +310,7 @@ fn a_mesh_exported_cell_by_cell_is_enhanced_with_the_repair_option() {
             ex_cells.extend_from_slice(labels);
         }
     }
-    let exploded = || {
-        let mut m = ptr::null_mut();
-        let status = unsafe {
-            dracostem_mesh_from_arrays(
-                ex_xyz.as_ptr(),
-                ex_xyz.len() / 3,
-                ex_tri.as_ptr(),
-                ex_cells.as_ptr(),
-                ex_tri.len() / 3,
-                1,
-                ptr::null(),
-                &mut m,
-            )
-        };
-        assert_eq!(status, dracostem_status::Ok);
-        m
-    };
+    let exploded = || c_mesh_of(&ex_xyz, &ex_tri, &ex_cells, 1);
     let refused = exploded();
     let status = unsafe { dracostem_mesh_enhance(refused, t, ptr::null(), None, ptr::null_mut()) };
     assert_eq!(status, dracostem_status::InvalidArgument);

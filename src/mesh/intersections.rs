@@ -233,6 +233,13 @@ impl Grid {
         (i + self.dims[0] * (j + self.dims[1] * k)) as u64
     }
 
+    /// Whether the pair of boxes `a`, `b` is decided in cell `key`: they overlap, and the
+    /// low corner of their intersection lies in that cell (so that a pair met in several
+    /// cells is decided once).
+    fn decides_pair(&self, key: u64, a: [Vec3; 2], b: [Vec3; 2]) -> bool {
+        boxes_overlap(a, b) && self.key_of([0, 1, 2].map(|k| a[0][k].max(b[0][k]))) == key
+    }
+
     /// Keys of the grid cells overlapped by the box `[lo, hi]`.
     fn cells_of(&self, [lo, hi]: [Vec3; 2]) -> impl Iterator<Item = u64> + '_ {
         let range = |a: usize| self.index(lo[a], a)..=self.index(hi[a], a);
@@ -297,26 +304,12 @@ impl TriangleIndex {
     /// once.
     fn pair_intersects(&self, mesh: &TissueMesh, key: u64, t: u32, u: u32) -> bool {
         let (a, b) = (self.boxes[t as usize], self.boxes[u as usize]);
-        if !boxes_overlap(a, b) {
-            return false;
-        }
-        let corner = [0, 1, 2].map(|k| a[0][k].max(b[0][k]));
-        if self.grid.key_of(corner) != key {
-            return false;
-        }
-        triangles_intersect(
-            mesh.triangles[t as usize],
-            mesh.triangle_points(t as usize),
-            mesh.triangles[u as usize],
-            mesh.triangle_points(u as usize),
-        )
+        self.grid.decides_pair(key, a, b) && mesh_triangles_intersect(mesh, t, u)
     }
 
     /// The triangles in grid cell `key`.
     fn bucket(&self, key: u64) -> &[(u64, u32)] {
-        let start = self.keyed.partition_point(|x| x.0 < key);
-        let end = start + self.keyed[start..].partition_point(|x| x.0 == key);
-        &self.keyed[start..end]
+        sorted_bucket(&self.keyed, key)
     }
 
     /// Every intersecting pair (t, u), t < u, of `mesh` (the mesh indexed, its vertices
@@ -443,11 +436,7 @@ pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]
     });
     let bucket = |key: u64| match &dense {
         Some(starts) => &keyed[starts[key as usize] as usize..starts[key as usize + 1] as usize],
-        None => {
-            let start = keyed.partition_point(|x| x.0 < key);
-            let end = start + keyed[start..].partition_point(|x| x.0 == key);
-            &keyed[start..end]
-        }
+        None => sorted_bucket(&keyed, key),
     };
     let mut pairs: Vec<[u32; 2]> = (0..mesh.triangles.len() as u32)
         .into_par_iter()
@@ -458,17 +447,9 @@ pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]
                 for key in grid.cells_of(bu) {
                     for &(_, i) in bucket(key) {
                         let (t, bt) = (triangles[i as usize], boxes[i as usize]);
-                        // Each pair decided once: in the cell of its boxes' low corner.
-                        let corner = [0, 1, 2].map(|k| bt[0][k].max(bu[0][k]));
                         if t != u
-                            && boxes_overlap(bt, bu)
-                            && grid.key_of(corner) == key
-                            && triangles_intersect(
-                                mesh.triangles[t as usize],
-                                mesh.triangle_points(t as usize),
-                                mesh.triangles[u as usize],
-                                mesh.triangle_points(u as usize),
-                            )
+                            && grid.decides_pair(key, bt, bu)
+                            && mesh_triangles_intersect(mesh, t, u)
                         {
                             found.push([t.min(u), t.max(u)]);
                         }
@@ -481,6 +462,23 @@ pub fn crossings_involving(mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]
     pairs.sort_unstable();
     pairs.dedup();
     pairs
+}
+
+/// The entries of sorted `keyed` with key `key`.
+fn sorted_bucket(keyed: &[(u64, u32)], key: u64) -> &[(u64, u32)] {
+    let start = keyed.partition_point(|x| x.0 < key);
+    let end = start + keyed[start..].partition_point(|x| x.0 == key);
+    &keyed[start..end]
+}
+
+/// [`triangles_intersect`] of triangles `t` and `u` of `mesh`.
+fn mesh_triangles_intersect(mesh: &TissueMesh, t: u32, u: u32) -> bool {
+    triangles_intersect(
+        mesh.triangles[t as usize],
+        mesh.triangle_points(t as usize),
+        mesh.triangles[u as usize],
+        mesh.triangle_points(u as usize),
+    )
 }
 
 /// The smallest box containing boxes `a` and `b`.

@@ -113,9 +113,15 @@ fn check_triangle_areas(mesh: &TissueMesh) -> Result<()> {
     Ok(())
 }
 
+/// The identity of a position for the duplicate-vertex test: its coordinates' bits, with
+/// −0.0 and 0.0 one position.
+pub(crate) fn position_key(p: [f64; 3]) -> [u64; 3] {
+    p.map(|c| (c + 0.0).to_bits())
+}
+
 fn check_duplicate_vertices(mesh: &TissueMesh) -> Result<()> {
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    let key = |v: u32| mesh.vertices[v as usize].map(|c| (c + 0.0).to_bits());
+    let key = |v: u32| position_key(mesh.vertices[v as usize]);
     order.par_sort_unstable_by_key(|&v| (key(v), v));
     if let Some(w) = order.windows(2).find(|w| key(w[0]) == key(w[1])) {
         let (a, b) = (w[0].min(w[1]), w[0].max(w[1]));

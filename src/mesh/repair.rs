@@ -6,6 +6,7 @@
 //! (`mesh::invariants`) to report: there is no single right fix for it.
 
 use crate::mesh::TissueMesh;
+use crate::mesh::invariants::position_key;
 
 /// What [`repair`] changed.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -89,8 +90,8 @@ pub fn repair(mesh: &TissueMesh) -> (TissueMesh, RepairReport) {
 
 /// For each vertex, the first vertex at the same position (itself when none before it).
 fn welded(mesh: &TissueMesh, report: &mut RepairReport) -> Vec<u32> {
-    // +0.0 makes −0.0 and 0.0 one position.
-    let key = |v: usize| mesh.vertices[v].map(|c| (c + 0.0).to_bits());
+    // The same identity as the invariants' duplicate-vertex test.
+    let key = |v: usize| position_key(mesh.vertices[v]);
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
     order.sort_unstable_by_key(|&v| (key(v as usize), v));
     let mut weld: Vec<u32> = (0..mesh.vertices.len() as u32).collect();

@@ -35,7 +35,7 @@ use super::remesh::{RemeshOptions, RemeshReport, remesh};
 use super::skeleton::{Skeleton, VertexKind};
 use super::split::split_triangles;
 pub use super::untangle::UntangleReport;
-use super::untangle::{RELAX_ITERATIONS, relax_tangled_walls, untangle};
+use super::untangle::{Connectivity, RELAX_ITERATIONS, relax_tangled_walls, untangle, wall_key};
 use crate::analysis::Corner;
 use crate::geometry::vec::{Vec3, add, distance, scale, triangle_area};
 use crate::image::LabelVolume;
@@ -461,10 +461,7 @@ pub fn enhance_observed(
 /// The error of a STEM result whose walls still intersect: how many triangle pairs, which
 /// walls (cell label pairs, the first few), and how to get the mesh anyway.
 fn not_embedded(mesh: &TissueMesh, crossings: &[[u32; 2]]) -> Error {
-    let wall = |t: u32| {
-        let [a, b] = mesh.triangle_cells[t as usize];
-        [a.min(b), a.max(b)]
-    };
+    let wall = |t: u32| wall_key(mesh.triangle_cells[t as usize]);
     let mut walls: Vec<[[u32; 2]; 2]> = crossings
         .iter()
         .map(|&[t, u]| {
@@ -628,20 +625,28 @@ fn untangle_stage(
         return Ok(report);
     }
     let corners = corner_targets(mesh, image);
+    // Untangling moves vertices only: one connectivity serves every cycle.
+    let links = Connectivity::of(mesh);
     for _ in 0..UNTANGLE_CYCLES {
         let before = tolerated.len();
         if before == 0 {
             break;
         }
-        report.relaxed +=
-            relax_tangled_walls(mesh, tolerated, &corners, RELAX_LEVELS, RELAX_ITERATIONS);
+        report.relaxed += relax_tangled_walls(
+            mesh,
+            &links,
+            tolerated,
+            &corners,
+            RELAX_LEVELS,
+            RELAX_ITERATIONS,
+        );
         let rounds = untangle(
             mesh,
+            &links,
             tolerated,
-            targets,
+            targets.map(|t| (t, options.untangle_reach)),
             &corners,
             options.untangle_rounds,
-            options.untangle_reach,
             progress,
         )?;
         report.rounds += rounds.rounds;

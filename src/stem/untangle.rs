@@ -44,7 +44,7 @@ pub struct UntangleReport {
 pub const RELAX_ITERATIONS: usize = 400;
 
 /// A wall's key: its two cell labels, ascending.
-fn key([a, b]: [u32; 2]) -> [u32; 2] {
+pub(crate) fn wall_key([a, b]: [u32; 2]) -> [u32; 2] {
     if a < b { [a, b] } else { [b, a] }
 }
 
@@ -54,7 +54,7 @@ fn tangled_walls(mesh: &TissueMesh, pairs: &[[u32; 2]], level: usize) -> Vec<[u3
     let mut walls: Vec<[u32; 2]> = pairs
         .iter()
         .flatten()
-        .map(|&t| key(mesh.triangle_cells[t as usize]))
+        .map(|&t| wall_key(mesh.triangle_cells[t as usize]))
         .collect();
     walls.sort_unstable();
     walls.dedup();
@@ -67,7 +67,7 @@ fn tangled_walls(mesh: &TissueMesh, pairs: &[[u32; 2]], level: usize) -> Vec<[u3
             mesh.triangle_cells
                 .iter()
                 .filter(|p| p.iter().any(|c| cells.binary_search(c).is_ok()))
-                .map(|&p| key(p)),
+                .map(|&p| wall_key(p)),
         );
         walls.sort_unstable();
         walls.dedup();
@@ -120,7 +120,7 @@ fn relaxed_vertices(
     let in_walls: Vec<bool> = mesh
         .triangle_cells
         .iter()
-        .map(|&p| walls.binary_search(&key(p)).is_ok())
+        .map(|&p| walls.binary_search(&wall_key(p)).is_ok())
         .collect();
     (0..mesh.vertices.len() as u32)
         .filter(|&v| {
@@ -255,6 +255,7 @@ pub fn relaxation(
 /// current pairs, sorted, updated). Returns the number of pairs removed.
 pub fn relax_tangled_walls(
     mesh: &mut TissueMesh,
+    links: &Connectivity,
     tolerated: &mut Vec<[u32; 2]>,
     corners: &[(u32, Vec3)],
     levels: usize,
@@ -264,11 +265,10 @@ pub fn relax_tangled_walls(
     if start == 0 {
         return 0;
     }
-    let links = Connectivity::of(mesh);
     loop {
         let mut best: Option<Relaxation> = None;
         for scope in RelaxScope::all(levels) {
-            let Some(r) = relaxation(mesh, &links, tolerated, corners, scope, iterations) else {
+            let Some(r) = relaxation(mesh, links, tolerated, corners, scope, iterations) else {
                 continue;
             };
             if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
@@ -331,14 +331,15 @@ fn tangled_region(
 /// image corner position for corners); the region grows by a ring every other round. The
 /// triangles of the region may cross each other on the way (their pairs are tolerated while
 /// they rearrange), never a triangle outside it, so each round can only shrink the tangle's
-/// reach: the image boundaries the vertices are pulled to do not cross.
+/// reach: the image boundaries the vertices are pulled to do not cross. `targets`: the
+/// image targets with the distance within which they pull (µm).
 pub fn untangle(
     mesh: &mut TissueMesh,
+    links: &Connectivity,
     tolerated: &mut Vec<[u32; 2]>,
-    targets: Option<&dyn AttachTargets>,
+    targets: Option<(&dyn AttachTargets, f64)>,
     corners: &[(u32, Vec3)],
     rounds: usize,
-    reach: f64,
     progress: &Progress,
 ) -> Result<UntangleReport> {
     let start = Instant::now();
@@ -346,8 +347,7 @@ pub fn untangle(
         crossings_before: tolerated.len(),
         ..UntangleReport::default()
     };
-    let topo = mesh.topology();
-    let skeleton = Skeleton::new(mesh, &topo, None);
+    let (topo, skeleton) = (&links.topo, &links.skeleton);
     let mut step = 0.7;
     let mut rings = 1;
     for round in 0..rounds {
@@ -355,7 +355,7 @@ pub fn untangle(
             break;
         }
         progress.report("stem untangle", round as f64 / rounds as f64)?;
-        let region = tangled_region(mesh, &topo, tolerated, rings);
+        let region = tangled_region(mesh, topo, tolerated, rings);
         let mut free = vec![false; mesh.triangles.len()];
         for &v in &region {
             for &t in topo.vertex_triangles.row(v as usize) {
@@ -390,7 +390,7 @@ pub fn untangle(
                 1.0 / nbrs.len() as f64,
             );
             let labels = topo.vertex_labels.row(v);
-            let target = targets.and_then(|t| match *labels {
+            let target = targets.and_then(|(t, reach)| match *labels {
                 [a, b] => t.wall([a, b], x, reach),
                 [a, b, c] => t.junction([a, b, c], x, reach),
                 _ => None,

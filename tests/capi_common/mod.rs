@@ -1,5 +1,6 @@
 //! Helpers of the C API tests: a C image of a label volume, an options handle from
-//! key/value pairs, a C mesh of a `TissueMesh`, the vertex and triangle arrays of a mesh.
+//! key/value pairs, a C mesh of a `TissueMesh` or of flat arrays, the vertex, triangle and
+//! cell-label arrays of a mesh.
 
 #![allow(dead_code)]
 
@@ -67,21 +68,49 @@ pub fn options(pairs: &[(&str, &str)]) -> *mut dracostem_options {
 
 /// A C mesh of the arrays of `mesh` (`dracostem_mesh_from_arrays`, no options).
 pub fn c_mesh(mesh: &TissueMesh) -> *mut dracostem_mesh {
+    c_mesh_of(
+        mesh.vertices.as_flattened(),
+        mesh.triangles.as_flattened(),
+        mesh.triangle_cells.as_flattened(),
+        mesh.exterior,
+    )
+}
+
+/// A C mesh of flat arrays (3 coordinates per vertex, 3 vertices and 2 cell labels per
+/// triangle) with `exterior` (`dracostem_mesh_from_arrays`, no options; must succeed).
+pub fn c_mesh_of(
+    xyz: &[f64],
+    triangles: &[u32],
+    cells: &[u32],
+    exterior: u32,
+) -> *mut dracostem_mesh {
     let mut out = ptr::null_mut();
     let status = unsafe {
         dracostem_mesh_from_arrays(
-            mesh.vertices.as_flattened().as_ptr(),
-            mesh.vertices.len(),
-            mesh.triangles.as_flattened().as_ptr(),
-            mesh.triangle_cells.as_flattened().as_ptr(),
-            mesh.triangles.len(),
-            mesh.exterior,
+            xyz.as_ptr(),
+            xyz.len() / 3,
+            triangles.as_ptr(),
+            cells.as_ptr(),
+            triangles.len() / 3,
+            exterior,
             ptr::null(),
             &mut out,
         )
     };
     assert_eq!(status, dracostem_status::Ok);
     out
+}
+
+/// The two cell labels of every triangle of a mesh (2 per triangle).
+pub fn triangle_cells(mesh: *const dracostem_mesh) -> Vec<u32> {
+    unsafe {
+        let (mut cells, mut n) = (ptr::null(), 0usize);
+        assert_eq!(
+            dracostem_mesh_triangle_cells(mesh, &mut cells, &mut n),
+            dracostem_status::Ok
+        );
+        std::slice::from_raw_parts(cells, 2 * n).to_vec()
+    }
 }
 
 /// The vertex positions (3 per vertex) and triangles (3 per triangle) of a mesh.

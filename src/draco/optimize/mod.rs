@@ -308,6 +308,16 @@ fn validate_complex(complex: &AdjacencyComplex) -> Result<()> {
     Ok(())
 }
 
+/// The vertex of each cell label of `complex`.
+fn label_vertices(complex: &AdjacencyComplex) -> FxMap<u32, u32> {
+    complex
+        .labels
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| (l, i as u32))
+        .collect()
+}
+
 /// Image corners as packed sorted vertex 4-tuples.
 fn corner_keys(
     complex: &AdjacencyComplex,
@@ -315,12 +325,7 @@ fn corner_keys(
     background: u32,
     ext: u32,
 ) -> FxSet<u128> {
-    let index: FxMap<u32, u32> = complex
-        .labels
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| (l, i as u32))
-        .collect();
+    let index = label_vertices(complex);
     corners
         .iter()
         .filter_map(|c| {
@@ -348,12 +353,7 @@ fn pair_signs(
     background: u32,
     ext: u32,
 ) -> FxMap<u64, f64> {
-    let index: FxMap<u32, u32> = complex
-        .labels
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| (l, i as u32))
-        .collect();
+    let index = label_vertices(complex);
     let vertex = |l: u32| {
         if l == background {
             Some(ext)
