@@ -234,18 +234,9 @@ pub struct MeshArgs {
     /// Keep the reference's dual vertex placement (walls of neighbouring cells may cross).
     #[arg(long)]
     pub no_untangle: bool,
-    /// Background label of the image.
-    #[arg(long, value_name = "LABEL", default_value_t = default_background())]
-    pub background: u32,
-    /// Write PLY as ASCII.
-    #[arg(long)]
-    pub ascii: bool,
-    /// Print counts and seconds per step as one JSON object.
-    #[arg(long)]
-    pub json: bool,
-    /// Write the quality report (table, JSON, SVG) to DIR.
-    #[arg(long, value_name = "DIR")]
-    pub report: Option<PathBuf>,
+    /// The image's background and what is written besides the mesh.
+    #[command(flatten)]
+    pub out: OutputArgs,
     /// The STEM options.
     #[command(flatten)]
     pub stem: StemArgs,
@@ -296,6 +287,24 @@ impl StemArgs {
     }
 }
 
+/// The options `mesh` and `enhance` share: the image's background label and what is
+/// written besides the mesh.
+#[derive(Debug, Args)]
+pub struct OutputArgs {
+    /// Background label of the image.
+    #[arg(long, value_name = "LABEL", default_value_t = default_background())]
+    pub background: u32,
+    /// Write PLY as ASCII.
+    #[arg(long)]
+    pub ascii: bool,
+    /// Print counts and seconds per step (per STEM stage for enhance) as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the quality report (table, JSON, SVG) to DIR.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+}
+
 /// The options of `enhance`.
 #[derive(Debug, Args)]
 #[command(args_override_self = true)]
@@ -309,18 +318,9 @@ pub struct EnhanceArgs {
     /// Output mesh file (.ply, .vtu, .msh, .obj).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: PathBuf,
-    /// Background label of the image.
-    #[arg(long, value_name = "LABEL", default_value_t = default_background())]
-    pub background: u32,
-    /// Write PLY as ASCII.
-    #[arg(long)]
-    pub ascii: bool,
-    /// Print counts and seconds per stage as one JSON object.
-    #[arg(long)]
-    pub json: bool,
-    /// Write the quality report (table, JSON, SVG) to DIR.
-    #[arg(long, value_name = "DIR")]
-    pub report: Option<PathBuf>,
+    /// The image's background and what is written besides the mesh.
+    #[command(flatten)]
+    pub out: OutputArgs,
     /// Repair the mesh first: weld coincident vertices and keep each wall once (for meshes
     /// exported cell by cell); the JSON's `repair` counts what changed.
     #[arg(long)]
@@ -446,7 +446,7 @@ mod tests {
         assert_eq!(m.method.name(), "draco-stem");
         assert_eq!(m.triangulation.interface(), InterfaceTriangulation::Star);
         assert_eq!(m.seed, 0);
-        assert_eq!(m.background, LoadOptions::default().background);
+        assert_eq!(m.out.background, LoadOptions::default().background);
         let (got, default) = (m.stem.options(), StemOptions::default());
         assert_eq!(got.edge_length, default.edge_length);
         assert_eq!(got.triangles_per_cell, default.triangles_per_cell);

@@ -24,7 +24,7 @@ pub fn run(args: &MeshArgs) -> CliResult {
     let output = args.output.as_path();
     let format = Format::from_path(output)?;
     let load_options = LoadOptions {
-        background: args.background,
+        background: args.out.background,
         ..LoadOptions::default()
     };
     let seed = args.seed;
@@ -76,13 +76,13 @@ pub fn run(args: &MeshArgs) -> CliResult {
     invariants::check(mesh)?;
     let write_options = WriteOptions {
         cell_properties: None,
-        ascii: args.ascii,
+        ascii: args.out.ascii,
     };
     let ((), write_seconds) = {
         let (r, s) = timed(|| write_with(mesh, output, format, &write_options));
         (r?, s)
     };
-    if let Some(dir) = &args.report {
+    if let Some(dir) = &args.out.report {
         let name = output
             .file_name()
             .map_or_else(|| "mesh".into(), |n| n.to_string_lossy());
@@ -140,7 +140,7 @@ pub fn run(args: &MeshArgs) -> CliResult {
         summary.push("stem", report_json(report));
     }
     summary.push("seconds", seconds);
-    if args.json {
+    if args.out.json {
         println!("{}", summary.to_text());
     } else {
         println!(

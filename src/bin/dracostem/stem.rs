@@ -69,7 +69,7 @@ pub fn run(args: &EnhanceArgs) -> CliResult {
     let (mesh, read_seconds) = timed(|| read(&args.mesh));
     let mesh = mesh?;
     let load_options = LoadOptions {
-        background: args.background,
+        background: args.out.background,
         ..LoadOptions::default()
     };
     let (volume, load_seconds) = timed(|| load(&args.image, &load_options));
@@ -89,11 +89,11 @@ pub fn run(args: &EnhanceArgs) -> CliResult {
     let (enhanced, report) = enhanced?;
     let write_options = WriteOptions {
         cell_properties: None,
-        ascii: args.ascii,
+        ascii: args.out.ascii,
     };
     let (written, write_seconds) = timed(|| write_with(&enhanced, output, format, &write_options));
     written?;
-    if let Some(dir) = &args.report {
+    if let Some(dir) = &args.out.report {
         let name = output
             .file_name()
             .map_or_else(|| "mesh".into(), |n| n.to_string_lossy());
@@ -116,7 +116,7 @@ pub fn run(args: &EnhanceArgs) -> CliResult {
         .with("crossing_triangle_pairs", report.crossing_triangle_pairs)
         .with("stem", report_json(&report))
         .with("seconds", seconds);
-    if args.json {
+    if args.out.json {
         println!("{}", summary.to_text());
     } else {
         println!(

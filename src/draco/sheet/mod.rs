@@ -116,14 +116,16 @@ pub fn is_sheet(cells: &[CellStats], walls: &[Wall], corners: &[Corner], backgro
     10 * touching >= 9 * cells.len() && 2 * inner < surface
 }
 
+/// The vertex of cell `label` in a sheet's `labels` (ascending, as
+/// [`SheetComplex::labels`]).
+fn vertex_of(labels: &[u32], label: u32) -> Option<u32> {
+    debug_assert!(labels.windows(2).all(|w| w[0] < w[1]));
+    labels.binary_search(&label).ok().map(|i| i as u32)
+}
+
 /// The L1 corners of `corners` over the sheet's cells: sorted vertex triples of the 3
 /// cells meeting the background.
 fn l1_corners(labels: &[u32], corners: &[Corner], background: u32) -> HashSet<[u32; 3]> {
-    let index: BTreeMap<u32, u32> = labels
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| (l, i as u32))
-        .collect();
     corners
         .iter()
         .filter(|c| c.labels.contains(&background))
@@ -134,7 +136,7 @@ fn l1_corners(labels: &[u32], corners: &[Corner], background: u32) -> HashSet<[u
                 if l == background {
                     continue;
                 }
-                t[k] = *index.get(&l)?;
+                t[k] = vertex_of(labels, l)?;
                 k += 1;
             }
             (k == 3).then(|| {
@@ -465,16 +467,11 @@ fn sheet_cells(cells: &[CellStats], background: u32) -> Vec<CellStats> {
 
 /// The cell-cell walls of `walls` over the sheet's vertices, with their areas.
 fn vertex_walls(labels: &[u32], walls: &[Wall]) -> Vec<([u32; 2], f64)> {
-    let index: BTreeMap<u32, u32> = labels
-        .iter()
-        .enumerate()
-        .map(|(i, &l)| (l, i as u32))
-        .collect();
     walls
         .iter()
         .filter_map(|w| {
-            let a = *index.get(&w.labels[0])?;
-            let b = *index.get(&w.labels[1])?;
+            let a = vertex_of(labels, w.labels[0])?;
+            let b = vertex_of(labels, w.labels[1])?;
             (a != b).then_some(([a.min(b), a.max(b)], w.area))
         })
         .collect()
