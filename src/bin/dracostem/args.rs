@@ -55,8 +55,9 @@ pub enum Command {
     ///
     /// The mesh (cell-complex PLY, e.g. from `dracostem mesh --method draco` or another
     /// mesher) is remeshed to a regular mesh, its walls attached to the image boundaries,
-    /// every move checked so that no new intersection appears (crossings the input comes
-    /// with are reduced, not always removed: see `crossings_after_untangle` in --json).
+    /// every move checked so that no new intersection appears; the crossings the input
+    /// comes with are untangled, and a mesh whose walls still cross is refused unless
+    /// --allow-crossings is given (--json counts them in `crossing_triangle_pairs`).
     Enhance(EnhanceArgs),
     /// Score wall meshes with the paper's quality estimators against a label image.
     ///
