@@ -111,3 +111,42 @@ fn stem_on_p194_t2_keeps_every_cell_and_beats_draco_star() {
     );
     assert_eq!(after, 0, "p194-t2: crossing pairs after STEM");
 }
+
+/// Another edge length than the default: the tangles DRACO-Star leaves on p194-t2 are
+/// untangled whatever the mesh density, not by luck of one remeshing. At 2.2 µm the
+/// untangling used to leave 22 pairs around a corner where five cells meet under the image
+/// box (cells 890, 918, 947, 950 and the exterior, image corners within a voxel of each
+/// other); the relaxation with the corners freed from their image positions removes them.
+#[test]
+fn stem_on_p194_t2_is_embedded_at_a_coarser_edge_length() {
+    let tissue = Tissue::load(
+        &data_dir().join("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz"),
+    );
+    let draco = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none())
+        .unwrap()
+        .mesh;
+    let image = StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    };
+    let options = StemOptions {
+        edge_length: Some(2.2),
+        require_embedded: false,
+        ..StemOptions::default()
+    };
+    let (stem, report) = enhance_observed(
+        &draco,
+        Some(image),
+        &options,
+        &Progress::none(),
+        &mut |_, m: &TissueMesh| assert_mesh_valid(m),
+    )
+    .unwrap();
+    assert_eq!(
+        stem.topology().cell_labels,
+        draco.topology().cell_labels,
+        "every cell kept"
+    );
+    assert_eq!(crossing_triangle_pairs(&stem).len(), 0, "crossing pairs");
+    assert_eq!(report.crossing_triangle_pairs, 0);
+}

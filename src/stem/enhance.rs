@@ -213,8 +213,9 @@ fn mean_edge_length(mesh: &TissueMesh) -> f64 {
 
 /// Mean triangle area of the remeshed mesh in units of L² (L the target edge length):
 /// remeshing keeps edges between 4/5·L and 4/3·L and lands below the equilateral
-/// √3/4 ≈ 0.433·L²; measured on generated and meristem tissues.
-pub const REMESHED_TRIANGLE_AREA: f64 = 0.385;
+/// √3/4 ≈ 0.433·L². Measured on the meristems: with 0.385, 150 triangles per cell asked
+/// gave 162 on p194-t2 and 164 on seg_2_ok (the mesh complexity's count), hence 0.357.
+pub const REMESHED_TRIANGLE_AREA: f64 = 0.357;
 
 fn validate(options: &StemOptions) -> Result<()> {
     let positive = |name: &str, v: f64| {

@@ -84,6 +84,12 @@ pub struct RelaxScope {
     /// The corners inside those walls move too (to their image corner when they have one,
     /// else to the mean of their junction-line neighbours).
     pub corners_move: bool,
+    /// With `corners_move`: the corners go to the mean of their junction-line neighbours
+    /// even when they have an image corner. Where several image corners lie within a
+    /// voxel or two of each other (five cells or more around a point, often on the image
+    /// box) their positions can be out of the order the mesh's junction lines need, and
+    /// pinning them there keeps the fold.
+    pub corners_free: bool,
     /// The vertices those walls share with other walls move too (the other walls then
     /// deform around them); otherwise only the vertices all of whose triangles belong to
     /// those walls move, and nothing outside them changes shape.
@@ -91,15 +97,28 @@ pub struct RelaxScope {
 }
 
 impl RelaxScope {
-    /// Every scope up to `levels` levels, narrowest first.
+    /// Every scope up to `levels` levels whose corners stay at their image corners,
+    /// narrowest first.
     pub fn all(levels: usize) -> Vec<RelaxScope> {
+        Self::scopes(levels, &[(false, false), (true, false)])
+    }
+
+    /// Every scope up to `levels` levels whose corners move freely
+    /// ([`RelaxScope::corners_free`]), narrowest first: the fallback when no scope of
+    /// [`RelaxScope::all`] removes a pair.
+    pub fn corners_free(levels: usize) -> Vec<RelaxScope> {
+        Self::scopes(levels, &[(true, true)])
+    }
+
+    fn scopes(levels: usize, corner_modes: &[(bool, bool)]) -> Vec<RelaxScope> {
         let mut out = Vec::new();
         for level in 0..levels {
             for open in [false, true] {
-                for corners_move in [false, true] {
+                for &(corners_move, corners_free) in corner_modes {
                     out.push(RelaxScope {
                         level,
                         corners_move,
+                        corners_free,
                         open,
                     });
                 }
@@ -196,9 +215,10 @@ pub fn relaxation(
     touched.dedup();
     // Corners with an image position go there and stay.
     let mut free = moving.clone();
-    free.retain(|&v| match corners.binary_search_by_key(&v, |c| c.0) {
+    let pinned = if scope.corners_free { &[][..] } else { corners };
+    free.retain(|&v| match pinned.binary_search_by_key(&v, |c| c.0) {
         Ok(i) => {
-            mesh.vertices[v as usize] = corners[i].1;
+            mesh.vertices[v as usize] = pinned[i].1;
             false
         }
         Err(_) => true,
@@ -250,9 +270,11 @@ pub fn relaxation(
 }
 
 /// Relaxes the tangled walls of `mesh` while that removes intersecting pairs: each round
-/// tries every [`RelaxScope`] below `levels` levels and keeps the candidate that leaves
-/// the fewest pairs (the first of equals), if it leaves fewer than `tolerated` (the
-/// current pairs, sorted, updated). Returns the number of pairs removed.
+/// tries every scope of [`RelaxScope::all`] below `levels` levels and keeps the candidate
+/// that leaves the fewest pairs (the first of equals), if it leaves fewer than `tolerated`
+/// (the current pairs, sorted, updated); when none does, the scopes of
+/// [`RelaxScope::corners_free`] are tried the same way. Returns the number of pairs
+/// removed.
 pub fn relax_tangled_walls(
     mesh: &mut TissueMesh,
     links: &Connectivity,
@@ -266,16 +288,21 @@ pub fn relax_tangled_walls(
         return 0;
     }
     loop {
-        let mut best: Option<Relaxation> = None;
-        for scope in RelaxScope::all(levels) {
-            let Some(r) = relaxation(mesh, links, tolerated, corners, scope, iterations) else {
-                continue;
-            };
-            if r.pairs.len() < best.as_ref().map_or(tolerated.len(), |b| b.pairs.len()) {
-                best = Some(r);
+        let best_of = |mesh: &mut TissueMesh, scopes: Vec<RelaxScope>, pairs: &[[u32; 2]]| {
+            let mut best: Option<Relaxation> = None;
+            for scope in scopes {
+                let Some(r) = relaxation(mesh, links, pairs, corners, scope, iterations) else {
+                    continue;
+                };
+                if r.pairs.len() < best.as_ref().map_or(pairs.len(), |b| b.pairs.len()) {
+                    best = Some(r);
+                }
             }
-        }
-        let Some(best) = best else {
+            best
+        };
+        let Some(best) = best_of(mesh, RelaxScope::all(levels), tolerated)
+            .or_else(|| best_of(mesh, RelaxScope::corners_free(levels), tolerated))
+        else {
             break;
         };
         for (v, x) in best.moves {
