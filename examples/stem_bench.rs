@@ -44,6 +44,7 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "polish_iterations" => options.polish_iterations = n(),
         "untangle_rounds" => options.untangle_rounds = n(),
         "untangle_reach" => options.untangle_reach = f(),
+        "untangle_free_corners" => options.untangle_free_corners = value == "true",
         "require_embedded" => options.require_embedded = value == "true",
         _ => panic!("unknown key {key}"),
     }

@@ -1404,7 +1404,8 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
  * `stem_attach_max_distance`, `stem_flip_passes`, `stem_flip_valence_weight`,
  * `stem_polish_iterations`, `stem_smoothing_iterations`, `stem_untangle_rounds`,
- * `stem_untangle_reach`, `stem_require_embedded`, `stem_repair` (see the README for their defaults and
+ * `stem_untangle_reach`, `stem_untangle_free_corners`, `stem_require_embedded`, `stem_repair`
+ * (see the README for their defaults and
  * meaning). An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *

@@ -243,7 +243,14 @@ const STEM_CASES: &[Case] = &[
     ("stem_polish_iterations", "1", &[]),
     ("stem_smoothing_iterations", "2", &[]),
     ("stem_untangle_rounds", "0", &[]),
-    ("stem_untangle_reach", "0.05", &[]),
+    // The reach pulls in the smoothing rounds, which run only where the relaxation leaves
+    // pairs: with the corners freed, the relaxation removes them all on this input.
+    (
+        "stem_untangle_reach",
+        "0.05",
+        &[("stem_untangle_free_corners", "false")],
+    ),
+    ("stem_untangle_free_corners", "false", &[]),
 ];
 
 /// The short STEM run of both sides of every STEM case.
@@ -324,11 +331,18 @@ fn every_option_key_changes_the_result_of_its_call() {
         assert!(changed != base, "{key} = {value} changes nothing");
         covered.insert(key);
     }
-    // The short run is not embedded: required, the call fails and leaves the mesh as given.
-    let strict = with(BASE_STEM, &[], &[("stem_require_embedded", "true")]);
+    // Without the freed corners the short run is not embedded: required, the call fails
+    // and leaves the mesh as given. With them (the default) it untangles its input.
+    let pinned = [("stem_untangle_free_corners", "false")];
+    let strict = with(BASE_STEM, &pinned, &[("stem_require_embedded", "true")]);
     assert_eq!(
         enhance_status(&input, tissue, &strict),
         (dracostem_status::Algorithm, input.vertices.len() / 3)
+    );
+    let freed = with(BASE_STEM, &[], &[("stem_require_embedded", "true")]);
+    assert_eq!(
+        enhance_status(&input, tissue, &freed).0,
+        dracostem_status::Ok
     );
     covered.insert("stem_require_embedded");
     // Unwelded, the input is not a tissue (its cells are open); repaired, it is.

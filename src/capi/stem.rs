@@ -106,6 +106,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "distance within which the untangling pulls a vertex to its image target, µm (default 8)",
     ),
     (
+        "stem_untangle_free_corners",
+        "when no relaxation with the corners at their image corners removes a crossing, free the corners (default true)",
+    ),
+    (
         "stem_repair",
         "repair the input mesh first: weld coincident vertices, keep a wall listed once per cell once (default false)",
     ),
@@ -181,6 +185,7 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_smoothing_iterations" => stem.smoothing_iterations = count(key, value, 100_000)?,
         "stem_untangle_rounds" => stem.untangle_rounds = count(key, value, 100_000)?,
         "stem_untangle_reach" => stem.untangle_reach = positive(key, value)?,
+        "stem_untangle_free_corners" => stem.untangle_free_corners = boolean(key, value)?,
         "stem_require_embedded" => stem.require_embedded = boolean(key, value)?,
         "stem_repair" => stem.repair = boolean(key, value)?,
         _ => return Ok(false),

@@ -91,6 +91,12 @@ pub struct StemOptions {
     /// than the attachment's, since a tangle is where the mesh is far from the image (the
     /// cut surface of a cell at the image border, say).
     pub untangle_reach: f64,
+    /// When no relaxation of the tangled walls with their corners at the image corners
+    /// removes a pair, try it with the corners freed (`stem::untangle::RelaxScope::corners_free`);
+    /// default true. The freed corners leave their image positions, which costs some
+    /// image accuracy where the tangles are, but untangles the five-cell corners that
+    /// pinned corners keep folded.
+    pub untangle_free_corners: bool,
     /// Fail (an `Algorithm` error naming the crossing walls) rather than return a mesh
     /// whose walls still intersect after the untangling; default true, since such a mesh
     /// is not embedded and FEM meshers refuse it. False returns it, with the count in
@@ -117,6 +123,7 @@ impl Default for StemOptions {
             smoothing_iterations: 0,
             untangle_rounds: 20,
             untangle_reach: 8.0,
+            untangle_free_corners: true,
             require_embedded: true,
             repair: false,
         }
@@ -640,6 +647,7 @@ fn untangle_stage(
             &corners,
             RELAX_LEVELS,
             RELAX_ITERATIONS,
+            options.untangle_free_corners,
         );
         let rounds = untangle(
             mesh,

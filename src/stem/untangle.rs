@@ -272,7 +272,7 @@ pub fn relaxation(
 /// Relaxes the tangled walls of `mesh` while that removes intersecting pairs: each round
 /// tries every scope of [`RelaxScope::all`] below `levels` levels and keeps the candidate
 /// that leaves the fewest pairs (the first of equals), if it leaves fewer than `tolerated`
-/// (the current pairs, sorted, updated); when none does, the scopes of
+/// (the current pairs, sorted, updated); when none does and `free_corners`, the scopes of
 /// [`RelaxScope::corners_free`] are tried the same way. Returns the number of pairs
 /// removed.
 pub fn relax_tangled_walls(
@@ -282,6 +282,7 @@ pub fn relax_tangled_walls(
     corners: &[(u32, Vec3)],
     levels: usize,
     iterations: usize,
+    free_corners: bool,
 ) -> usize {
     let start = tolerated.len();
     if start == 0 {
@@ -300,9 +301,12 @@ pub fn relax_tangled_walls(
             }
             best
         };
-        let Some(best) = best_of(mesh, RelaxScope::all(levels), tolerated)
-            .or_else(|| best_of(mesh, RelaxScope::corners_free(levels), tolerated))
-        else {
+        let pinned = best_of(mesh, RelaxScope::all(levels), tolerated);
+        let Some(best) = pinned.or_else(|| {
+            free_corners
+                .then(|| best_of(mesh, RelaxScope::corners_free(levels), tolerated))
+                .flatten()
+        }) else {
             break;
         };
         for (v, x) in best.moves {
