@@ -1,18 +1,21 @@
-//! Times the DRACO adjacency-complex optimization on a real label image and prints the
-//! cell-adjacency Jaccard indices of the carved Delaunay (Voronoi) complex and of the
-//! optimized (DRACO) complex against the image.
+//! Times the DRACO adjacency-complex optimization on a real label image as the pipeline
+//! runs it (the carved Delaunay complex with its attached cells, the image corners and the
+//! walls' pair targets) and prints the cell-adjacency Jaccard indices of the carved
+//! (Voronoi) complex and of the optimized (DRACO) complex against the image, and a
+//! fingerprint of the optimized complex (equal fingerprints: bit-identical results).
 //!
-//! Usage: `cargo run --release --example optimize_bench [image.inr.gz] [cycles] [seed]`
-//! (default image: `$DRACOSTEM_DATA/vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz`).
+//! Usage: `cargo run --release --example optimize_bench [image.inr.gz] [cycles] [seed] [runs]`
+//! (default image: `$DRACOSTEM_DATA/vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz`;
+//! `runs` optimizations are timed, default 1, and their median printed).
 
 use dracostem::analysis::{AnalysisOptions, Corner, analyze};
 use dracostem::draco::AdjacencyComplex;
-use dracostem::draco::carve::{CarveOptions, carve};
-use dracostem::draco::optimize::{OptimizeOptions, optimize_with_corners};
-use dracostem::draco::pipeline::delaunay_complex;
+use dracostem::draco::optimize::{OptimizeOptions, optimize_with_targets};
+use dracostem::draco::pipeline::{DracoInput, DracoOptions, carved_delaunay, image_pairs};
 use dracostem::image::{LoadOptions, load};
 use dracostem::progress::Progress;
 use std::collections::BTreeSet;
+use std::hash::{Hash, Hasher};
 use std::time::Instant;
 
 fn jaccard<T: Ord>(a: &BTreeSet<T>, b: &BTreeSet<T>) -> f64 {
@@ -21,7 +24,7 @@ fn jaccard<T: Ord>(a: &BTreeSet<T>, b: &BTreeSet<T>) -> f64 {
 }
 
 /// Cell–cell pairs (background excluded) of the image corners.
-fn image_pairs(corners: &[Corner], background: u32) -> BTreeSet<[u32; 2]> {
+fn corner_pairs(corners: &[Corner], background: u32) -> BTreeSet<[u32; 2]> {
     let mut out = BTreeSet::new();
     for c in corners {
         for i in 0..4 {
@@ -69,24 +72,24 @@ fn main() -> dracostem::Result<()> {
     });
     let cycles: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(3);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let runs: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
 
     let start = Instant::now();
     let volume = load(std::path::Path::new(&path), &LoadOptions::default())?;
     let adjacency = analyze(&volume, &AnalysisOptions::default(), &Progress::none())?;
-    let (cells, corners) = (adjacency.cells, adjacency.corners);
+    let corners: &[Corner] = &adjacency.corners;
     let background = volume.background();
     println!(
         "{path}: {} cells, {} corners, load+analysis {:.2} s",
-        cells.len(),
+        adjacency.cells.len(),
         corners.len(),
         start.elapsed().as_secs_f64()
     );
+    let input = DracoInput::new(&volume, &adjacency);
     let start = Instant::now();
-    let delaunay = delaunay_complex(&cells, background, 1.0)?;
-    let (carved, _) = carve(&delaunay, &volume, &corners, &CarveOptions::default())?;
+    let (carved, _) = carved_delaunay(input, &DracoOptions::default())?;
     println!(
-        "delaunay {} tets, carved {} tets, {:.2} s",
-        delaunay.tetrahedra.len(),
+        "carved {} tets, {:.2} s",
         carved.tetrahedra.len(),
         start.elapsed().as_secs_f64()
     );
@@ -96,15 +99,32 @@ fn main() -> dracostem::Result<()> {
         ..OptimizeOptions::default()
     };
     let tuples: Vec<[u32; 4]> = corners.iter().map(|c| c.labels).collect();
-    let start = Instant::now();
-    let (optimized, report) =
-        optimize_with_corners(&carved, &tuples, background, &options, &Progress::none())?;
-    let seconds = start.elapsed().as_secs_f64();
+    let pairs = image_pairs(input, options.pair_wall_area);
+    let mut seconds = Vec::with_capacity(runs);
+    let mut result = None;
+    for _ in 0..runs {
+        let start = Instant::now();
+        let out = optimize_with_targets(
+            &carved,
+            &tuples,
+            &pairs,
+            background,
+            &options,
+            &Progress::none(),
+        )?;
+        seconds.push(start.elapsed().as_secs_f64());
+        result = Some(out);
+    }
+    let Some((optimized, report)) = result else {
+        return Ok(());
+    };
+    seconds.sort_by(f64::total_cmp);
     println!(
-        "optimize: {cycles} cycles, {} steps, {} edge removals, {} triangle flips, {:.2} s ({} threads)",
+        "optimize: {cycles} cycles, {} steps, {} edge removals, {} triangle flips, median {:.2} s of {runs} runs {:.2?} ({} threads)",
         report.steps,
         report.edge_removals,
         report.triangle_flips,
+        seconds[seconds.len() / 2],
         seconds,
         rayon::current_num_threads()
     );
@@ -112,7 +132,10 @@ fn main() -> dracostem::Result<()> {
         "matched corners (exterior included): {} -> {} of {}",
         report.matched_corners.0, report.matched_corners.1, report.corners
     );
-    let image = image_pairs(&corners, background);
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    optimized.tetrahedra.hash(&mut hasher);
+    println!("fingerprint {:016x}", hasher.finish());
+    let image = corner_pairs(corners, background);
     let inner_corners: BTreeSet<[u32; 4]> = corners
         .iter()
         .map(|c| c.labels)
