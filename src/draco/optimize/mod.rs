@@ -227,11 +227,32 @@ pub fn optimize_with_targets(
     options: &OptimizeOptions,
     progress: &Progress,
 ) -> Result<(AdjacencyComplex, OptimizeReport)> {
+    optimize_evaluating(
+        complex,
+        corners,
+        pairs,
+        background,
+        options,
+        progress,
+        Evaluation::Cached,
+    )
+}
+
+/// [`optimize_with_targets`] with the candidates evaluated as `evaluation` says.
+fn optimize_evaluating(
+    complex: &AdjacencyComplex,
+    corners: &[[u32; 4]],
+    pairs: &PairTargets,
+    background: u32,
+    options: &OptimizeOptions,
+    progress: &Progress,
+    evaluation: Evaluation,
+) -> Result<(AdjacencyComplex, OptimizeReport)> {
     options.validate()?;
     validate_complex(complex)?;
     let mut report = OptimizeReport::default();
     let inner = clean_tetrahedrization(&complex.tetrahedra, None);
-    let mut mesh = TetMesh::with_exterior(&complex.positions, &inner)
+    let mesh = TetMesh::with_exterior(&complex.positions, &inner)
         .map_err(|e| Error::invalid(format!("optimize: input complex: {}", e.message)))?;
     let corner_set = corner_keys(complex, corners, background, mesh.ext);
     let pair_set = pair_signs(&corner_set, complex, pairs, background, mesh.ext);
@@ -242,23 +263,22 @@ pub fn optimize_with_targets(
         .collect();
     let mut rng = Rng::new(options.seed);
     let steps_per_cycle = steps_per_cycle(options);
+    let mut annealer = Annealer::new(
+        mesh,
+        &corner_set,
+        &pair_set,
+        options,
+        &triangulations,
+        evaluation,
+    );
     for cycle in 0..options.cycles {
         let mut temperature = options.initial_temperature;
         let mut flips = usize::MAX;
         let mut step = 0;
         while temperature > options.minimal_temperature && flips > 0 {
             temperature *= options.lambda;
-            let mut pass = Pass {
-                mesh: &mut mesh,
-                corners: &corner_set,
-                pairs: &pair_set,
-                options,
-                triangulations: &triangulations,
-                temperature,
-                rng: &mut rng,
-            };
-            let removals = pass.edge_removals()?;
-            let triangle_flips = pass.triangle_flips()?;
+            let removals = annealer.edge_removals(temperature, &mut rng)?;
+            let triangle_flips = annealer.triangle_flips(temperature, &mut rng)?;
             flips = removals + triangle_flips;
             report.edge_removals += removals;
             report.triangle_flips += triangle_flips;
@@ -269,6 +289,7 @@ pub fn optimize_with_targets(
             progress.report("optimize", fraction)?;
         }
     }
+    let mesh = annealer.mesh;
     report.matched_corners.1 = matched(&mesh, &corner_set);
     let tetrahedra = clean_tetrahedrization(&mesh.inner_tets(), Some(options.min_cell_neighbors));
     let result = AdjacencyComplex {
@@ -387,97 +408,308 @@ fn matched(mesh: &TetMesh, corners: &FxSet<u128>) -> usize {
         .count()
 }
 
-/// One temperature step's state.
-struct Pass<'a> {
-    mesh: &'a mut TetMesh,
+/// How the passes evaluate their candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Evaluation {
+    /// Keep each candidate's evaluation (and its move's validity) while it is up to date
+    /// (see [`Annealer`]).
+    Cached,
+    /// Evaluate every candidate at every pass and test each move's validity when it is
+    /// tried (the computation the cache must reproduce; for tests).
+    #[cfg(test)]
+    Fresh,
+    /// [`Evaluation::Cached`], checking every kept evaluation and validity against a
+    /// fresh one (an error when they differ; for tests).
+    #[cfg(test)]
+    Verify,
+}
+
+impl Evaluation {
+    /// Whether evaluations and validities are kept while up to date.
+    fn keeps(self) -> bool {
+        match self {
+            Evaluation::Cached => true,
+            #[cfg(test)]
+            Evaluation::Fresh => false,
+            #[cfg(test)]
+            Evaluation::Verify => true,
+        }
+    }
+
+    /// Whether kept evaluations and validities are checked against fresh ones.
+    fn verifies(self) -> bool {
+        match self {
+            Evaluation::Cached => false,
+            #[cfg(test)]
+            Evaluation::Fresh => false,
+            #[cfg(test)]
+            Evaluation::Verify => true,
+        }
+    }
+}
+
+/// A candidate's evaluation and what it depends on.
+#[derive(Debug)]
+struct Entry {
+    /// The value of [`Annealer::clock`] at which the evaluation holds.
+    time: u64,
+    /// The vertices it depends on (see [`moves::evaluate_edge_removal`]).
+    deps: Vec<u32>,
+    /// The evaluated move (`None`: nothing flippable).
+    found: Option<Move>,
+    /// [`moves::still_valid`] of the move at `time`.
+    valid: bool,
+}
+
+/// The annealing's state across its passes: the complex, a mutation clock with, for each
+/// vertex, the clock of the last change of a tetrahedron containing it, and the candidates'
+/// evaluations of the last pass of each kind (sorted by candidate key).
+///
+/// An evaluation depends only on the tetrahedra containing one of its vertices
+/// ([`Entry::deps`], the exterior aside: what it reads of the exterior, its edges and
+/// triangles, involves another of the vertices too, and its normal and neighbour count are
+/// not read), so it is kept while none of them changed: it is then the value a fresh
+/// evaluation would give, bit for bit. The validity of a move ([`moves::still_valid`])
+/// reads only simplices of two or more of its vertices (exterior included), so it is
+/// kept while fewer than two of them changed. The result is that of evaluating every
+/// candidate at every pass.
+struct Annealer<'a> {
+    mesh: TetMesh,
     corners: &'a FxSet<u128>,
     pairs: &'a FxMap<u64, f64>,
     options: &'a OptimizeOptions,
     triangulations: &'a [moves::RingTriangulations],
-    temperature: f64,
-    rng: &'a mut Rng,
+    evaluation: Evaluation,
+    /// Number of moves applied.
+    clock: u64,
+    /// The clock after the last move that added or removed a tetrahedron of each vertex.
+    stamps: Vec<u64>,
+    edges: Vec<(u64, Entry)>,
+    triangles: Vec<(u128, Entry)>,
 }
 
-impl Pass<'_> {
-    /// Evaluates `candidates` with `evaluate` in parallel, in candidate order, then
-    /// sorts by ascending ΔE (stable, so ties keep the candidate order).
-    fn evaluate<C: Sync + Copy>(
-        &self,
-        candidates: &[C],
-        evaluate: impl Fn(&TetMesh, &EnergyContext, C) -> Option<Move> + Sync,
-    ) -> Vec<Move> {
-        let normals = self.mesh.vertex_normals();
-        let ctx = EnergyContext {
-            corners: self.corners,
-            options: self.options,
-            normals: &normals,
-            triangulations: self.triangulations,
-            pairs: self.pairs,
-        };
-        let mesh: &TetMesh = self.mesh;
-        let mut moves: Vec<Move> = candidates
-            .par_iter()
-            .filter_map(|&c| evaluate(mesh, &ctx, c))
-            .collect();
-        moves.sort_by(|a, b| a.delta_energy.total_cmp(&b.delta_energy));
-        moves
+/// The evaluation of the candidate with key `K`.
+type Evaluate<K> = fn(&TetMesh, &EnergyContext, K, &mut Vec<u32>) -> Option<Move>;
+
+impl<'a> Annealer<'a> {
+    fn new(
+        mesh: TetMesh,
+        corners: &'a FxSet<u128>,
+        pairs: &'a FxMap<u64, f64>,
+        options: &'a OptimizeOptions,
+        triangulations: &'a [moves::RingTriangulations],
+        evaluation: Evaluation,
+    ) -> Self {
+        let stamps = vec![0; mesh.positions.len()];
+        Annealer {
+            mesh,
+            corners,
+            pairs,
+            options,
+            triangulations,
+            evaluation,
+            clock: 0,
+            stamps,
+            edges: Vec::new(),
+            triangles: Vec::new(),
+        }
     }
 
-    /// The edge-removal pass; returns the number of accepted moves.
-    fn edge_removals(&mut self) -> Result<usize> {
-        let candidates = self.mesh.sorted_edges();
-        let moves = self.evaluate(&candidates, moves::evaluate_edge_removal);
+    /// Whether no tetrahedron of a vertex of `entry` (the exterior aside) changed since
+    /// its evaluation.
+    fn up_to_date(&self, entry: &Entry) -> bool {
+        let ext = self.mesh.ext;
+        entry
+            .deps
+            .iter()
+            .all(|&v| v == ext || self.stamps[v as usize] <= entry.time)
+    }
+
+    /// Whether fewer than two vertices of `entry` (the exterior included) had a
+    /// tetrahedron changed since its evaluation, so that its move's validity holds.
+    fn validity_kept(&self, entry: &Entry) -> bool {
+        entry
+            .deps
+            .iter()
+            .filter(|&&v| self.stamps[v as usize] > entry.time)
+            .count()
+            < 2
+    }
+
+    /// The entries of `keys` (sorted): those of `old` (sorted) that are up to date, the
+    /// others evaluated in parallel (in key order, so independent of the thread count).
+    fn refresh<K: Copy + Ord + Send + Sync>(
+        &self,
+        old: Vec<(K, Entry)>,
+        keys: Vec<K>,
+        evaluate: Evaluate<K>,
+    ) -> Result<Vec<(K, Entry)>> {
+        let keep = self.evaluation.keeps();
+        let mut out: Vec<(K, Option<Entry>)> = Vec::with_capacity(keys.len());
+        let mut old = old.into_iter().peekable();
+        for k in keys {
+            while old.next_if(|(o, _)| *o < k).is_some() {}
+            let kept = old
+                .next_if(|(o, e)| *o == k && keep && self.up_to_date(e))
+                .map(|(_, mut e)| {
+                    e.time = self.clock;
+                    e
+                });
+            out.push((k, kept));
+        }
+        let verify = self.evaluation.verifies();
+        let missing: Vec<usize> = (0..out.len())
+            .filter(|&i| verify || out[i].1.is_none())
+            .collect();
+        if !missing.is_empty() {
+            let normals = self.mesh.vertex_normals();
+            let ctx = EnergyContext {
+                corners: self.corners,
+                options: self.options,
+                normals: &normals,
+                triangulations: self.triangulations,
+                pairs: self.pairs,
+            };
+            let mesh = &self.mesh;
+            let time = self.clock;
+            let fresh: Vec<Entry> = missing
+                .par_iter()
+                .map(|&i| {
+                    let mut deps = Vec::new();
+                    let found = evaluate(mesh, &ctx, out[i].0, &mut deps);
+                    let valid = found.as_ref().is_some_and(|m| moves::still_valid(mesh, m));
+                    Entry {
+                        time,
+                        deps,
+                        found,
+                        valid,
+                    }
+                })
+                .collect();
+            for (i, entry) in missing.into_iter().zip(fresh) {
+                let slot = &mut out[i].1;
+                if let Some(kept) = slot {
+                    if kept.found != entry.found || kept.valid != entry.valid {
+                        return Err(Error::new(
+                            ErrorKind::Algorithm,
+                            format!(
+                                "optimize: a kept evaluation is out of date: {kept:?}, fresh {entry:?}"
+                            ),
+                        ));
+                    }
+                } else {
+                    *slot = Some(entry);
+                }
+            }
+        }
+        Ok(out.into_iter().filter_map(|(k, e)| Some((k, e?))).collect())
+    }
+
+    /// The indices of the entries with a move by ascending ΔE, ties in key order.
+    fn order<K>(entries: &[(K, Entry)]) -> Vec<usize> {
+        let mut order: Vec<(f64, usize)> = entries
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (_, e))| e.found.as_ref().map(|m| (m.delta_energy, i)))
+            .collect();
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order.into_iter().map(|(_, i)| i).collect()
+    }
+
+    /// The edge-removal pass at `temperature`; returns the number of accepted moves.
+    fn edge_removals(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
+        let old = std::mem::take(&mut self.edges);
+        let entries = self.refresh(old, self.mesh.edge_keys(), |mesh, ctx, k, deps| {
+            moves::evaluate_edge_removal(mesh, ctx, hash::edge_from_key(k), deps)
+        })?;
         let mut touched: FxSet<u64> = FxSet::default();
         let mut accepted = 0;
-        for m in moves {
+        for i in Self::order(&entries) {
+            let entry = &entries[i].1;
+            let Some(m) = &entry.found else {
+                continue;
+            };
             let MoveKind::EdgeRemoval(e) = m.kind else {
                 continue;
             };
-            if touched.contains(&edge_key(e)) || !self.try_apply(&m)? {
+            if touched.contains(&edge_key(e)) || !self.try_apply(entry, m, temperature, rng)? {
                 continue;
             }
-            touched.extend(moves::touched_edges(&m).map(edge_key));
+            touched.extend(moves::touched_edges(m).map(edge_key));
             accepted += 1;
         }
+        self.edges = entries;
         self.check()?;
         Ok(accepted)
     }
 
-    /// The 2→3 triangle flip pass; returns the number of accepted moves.
-    fn triangle_flips(&mut self) -> Result<usize> {
-        let candidates = self.mesh.sorted_triangles();
-        let moves = self.evaluate(&candidates, moves::evaluate_triangle_flip);
+    /// The 2→3 triangle flip pass at `temperature`; returns the number of accepted moves.
+    fn triangle_flips(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
+        let old = std::mem::take(&mut self.triangles);
+        let entries = self.refresh(old, self.mesh.triangle_keys(), |mesh, ctx, k, deps| {
+            moves::evaluate_triangle_flip(mesh, ctx, hash::triangle_from_key(k), deps)
+        })?;
         let mut touched: FxSet<u128> = FxSet::default();
         let mut accepted = 0;
-        for m in moves {
+        for i in Self::order(&entries) {
+            let entry = &entries[i].1;
+            let Some(m) = &entry.found else {
+                continue;
+            };
             let MoveKind::TriangleFlip(f) = m.kind else {
                 continue;
             };
-            if touched.contains(&triangle_key(f)) || !self.try_apply(&m)? {
+            if touched.contains(&triangle_key(f)) || !self.try_apply(entry, m, temperature, rng)? {
                 continue;
             }
-            touched.extend(moves::touched_triangles(&m).map(triangle_key));
+            touched.extend(moves::touched_triangles(m).map(triangle_key));
             accepted += 1;
         }
+        self.triangles = entries;
         self.check()?;
         Ok(accepted)
     }
 
-    /// Applies `m` if it is still valid and passes the Metropolis test
-    /// (u < exp(−ΔE/T), ΔE with the neighbour prior re-evaluated now).
-    fn try_apply(&mut self, m: &Move) -> Result<bool> {
-        if !moves::still_valid(self.mesh, m) {
+    /// Whether the move of `entry` is still valid ([`moves::still_valid`], kept when
+    /// [`Annealer::validity_kept`]).
+    fn still_valid(&self, entry: &Entry, m: &Move) -> Result<bool> {
+        if !self.evaluation.keeps() || !self.validity_kept(entry) {
+            return Ok(moves::still_valid(&self.mesh, m));
+        }
+        if self.evaluation.verifies() && moves::still_valid(&self.mesh, m) != entry.valid {
+            return Err(Error::new(
+                ErrorKind::Algorithm,
+                format!("optimize: a kept validity is out of date: {entry:?}"),
+            ));
+        }
+        Ok(entry.valid)
+    }
+
+    /// Applies `m` (the move of `entry`) if it is still valid and passes the Metropolis
+    /// test (u < exp(−ΔE/T), ΔE with the neighbour prior re-evaluated now).
+    fn try_apply(
+        &mut self,
+        entry: &Entry,
+        m: &Move,
+        temperature: f64,
+        rng: &mut Rng,
+    ) -> Result<bool> {
+        if !self.still_valid(entry, m)? {
             return Ok(false);
         }
         let delta = m.delta_local
             + self.options.omega_adjacency
-                * moves::prior_delta(self.mesh, self.options, &m.removed_edges, &m.created_edges);
-        let u = self.rng.next_f64();
-        if u >= (-delta / self.temperature).exp() {
+                * moves::prior_delta(&self.mesh, self.options, &m.removed_edges, &m.created_edges);
+        let u = rng.next_f64();
+        if u >= (-delta / temperature).exp() {
             return Ok(false);
         }
-        for &(id, _) in &m.old {
+        self.clock += 1;
+        for &(id, t) in &m.old {
             self.mesh.remove_tet(id);
+            for v in t {
+                self.stamps[v as usize] = self.clock;
+            }
         }
         for &t in &m.new {
             self.mesh.add_tet(t).map_err(|e| {
@@ -486,6 +718,9 @@ impl Pass<'_> {
                     format!("optimize: move failed: {}", e.message),
                 )
             })?;
+            for v in t {
+                self.stamps[v as usize] = self.clock;
+            }
         }
         Ok(true)
     }

@@ -22,7 +22,7 @@ pub(crate) enum MoveKind {
 }
 
 /// A candidate move evaluated at the start of a pass.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Move {
     /// The element the move acts on.
     pub kind: MoveKind,
@@ -327,19 +327,40 @@ fn diagonals(triangulation: &[[usize; 3]], n: usize) -> Vec<[usize; 2]> {
     out
 }
 
+/// Pushes `v` onto `deps` unless it is there.
+fn note_dependency(deps: &mut Vec<u32>, v: u32) {
+    if !deps.contains(&v) {
+        deps.push(v);
+    }
+}
+
 /// Evaluates the removal of edge `e`: the best triangulation of its ring (all of them
 /// for small rings, the fans otherwise; the reference uses the 2D Delaunay
 /// triangulation of the projected ring). `None` when nothing is flippable.
+///
+/// `deps` receives the vertices the evaluation depends on: it reads only the tetrahedra
+/// containing one of them (their ids included), their neighbour counts, epidermal status
+/// and normals, and the fixed positions, so it gives the same result while no
+/// tetrahedron containing one of them (the exterior aside) is added or removed. For a
+/// move, they are exactly the vertices of its old tetrahedra.
 pub(crate) fn evaluate_edge_removal(
     mesh: &TetMesh,
     ctx: &EnergyContext,
     e: [u32; 2],
+    deps: &mut Vec<u32>,
 ) -> Option<Move> {
+    deps.clear();
+    deps.extend(e);
     let ids = mesh.tets_around_edge(e[0], e[1]);
     if ids.len() < 3 {
         return None;
     }
     let old_tets: Vec<[u32; 4]> = ids.iter().map(|&id| mesh.tet(id)).collect();
+    for t in &old_tets {
+        for &v in t {
+            note_dependency(deps, v);
+        }
+    }
     let ring_edges: Vec<[u32; 2]> = old_tets
         .iter()
         .map(|t| {
@@ -429,15 +450,22 @@ pub(crate) fn evaluate_edge_removal(
 /// (a,c,d,e), (b,c,d,e)). Flippable when the volumes match or an apex is the exterior.
 /// ΔI carries the reference's +1 bias against creating adjacencies, waived with the pair
 /// term when the created edge is an image pair.
+///
+/// `deps` receives the vertices the evaluation depends on, as for
+/// [`evaluate_edge_removal`]: `f` and the apexes.
 pub(crate) fn evaluate_triangle_flip(
     mesh: &TetMesh,
     ctx: &EnergyContext,
     f: [u32; 3],
+    deps: &mut Vec<u32>,
 ) -> Option<Move> {
+    deps.clear();
+    deps.extend(f);
     let pair = mesh.triangle_tets(f)?;
     let old_tets = [mesh.tet(pair[0]), mesh.tet(pair[1])];
     let apex = |t: [u32; 4]| t.into_iter().find(|v| !f.contains(v)).expect("apex");
     let [d, e] = sort2(apex(old_tets[0]), apex(old_tets[1]));
+    deps.extend([d, e]);
     if mesh.has_edge(d, e) {
         return None;
     }

@@ -64,7 +64,8 @@ fn two_three_flip_and_back_preserve_validity_and_volume() {
         triangulations: &triangulations,
         pairs: &FxMap::default(),
     };
-    let flip = moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2]).expect("flippable");
+    let flip =
+        moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2], &mut Vec::new()).expect("flippable");
     assert_eq!(flip.new.len(), 3);
     apply(&mut mesh, &flip);
     let after = mesh.inner_tets();
@@ -76,7 +77,8 @@ fn two_three_flip_and_back_preserve_validity_and_volume() {
         normals: &normals,
         ..ctx
     };
-    let removal = moves::evaluate_edge_removal(&mesh, &ctx, [3, 4]).expect("removable");
+    let removal =
+        moves::evaluate_edge_removal(&mesh, &ctx, [3, 4], &mut Vec::new()).expect("removable");
     assert_eq!(removal.kind, MoveKind::EdgeRemoval([3, 4]));
     apply(&mut mesh, &removal);
     assert_eq!(mesh.inner_tets(), inner);
@@ -104,7 +106,7 @@ fn non_convex_configuration_is_not_flippable() {
         triangulations: &triangulations,
         pairs: &FxMap::default(),
     };
-    assert!(moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2]).is_none());
+    assert!(moves::evaluate_triangle_flip(&mesh, &ctx, [0, 1, 2], &mut Vec::new()).is_none());
 }
 
 #[test]
@@ -131,7 +133,7 @@ fn edge_removal_of_a_ring_of_five_preserves_volume() {
         triangulations: &triangulations,
         pairs: &FxMap::default(),
     };
-    let m = moves::evaluate_edge_removal(&mesh, &ctx, [0, 1]).expect("removable");
+    let m = moves::evaluate_edge_removal(&mesh, &ctx, [0, 1], &mut Vec::new()).expect("removable");
     assert_eq!(m.new.len(), 6);
     assert_eq!(m.created_edges.len(), 2);
     apply(&mut mesh, &m);
@@ -332,7 +334,8 @@ fn twelve_cell_sphere_recovers_twelve_neighbours_of_the_centre() {
         triangulations: &triangulations,
         pairs: &FxMap::default(),
     };
-    let detach = moves::evaluate_edge_removal(&mesh, &ctx, [0, centre]).expect("removable");
+    let detach =
+        moves::evaluate_edge_removal(&mesh, &ctx, [0, centre], &mut Vec::new()).expect("removable");
     apply(&mut mesh, &detach);
     let start = AdjacencyComplex {
         labels: labels.clone(),
@@ -539,4 +542,42 @@ fn bad_options_and_inputs_are_errors() {
     )
     .unwrap_err();
     assert_eq!(err.kind, ErrorKind::InvalidArgument);
+}
+
+/// The kept evaluations and validities are those a fresh evaluation gives: the cached
+/// optimization checks each against a fresh one (an error otherwise) and equals the one
+/// evaluating every candidate at every pass, with and without the pair term's targets.
+#[test]
+fn kept_evaluations_equal_fresh_ones() {
+    let (start, corners) = scrambled_grid();
+    let pairs = PairTargets {
+        adjacent: pairs_of(&corners[..corners.len() / 2]),
+        neutral: vec![[1, 2], [1, 3]],
+    };
+    for (targets, seed) in [(PairTargets::default(), 3), (pairs, 5)] {
+        let options = OptimizeOptions {
+            seed,
+            ..test_options()
+        };
+        let run = |evaluation| {
+            optimize_evaluating(
+                &start,
+                &corners,
+                &targets,
+                1,
+                &options,
+                &Progress::none(),
+                evaluation,
+            )
+            .unwrap()
+        };
+        let fresh = run(Evaluation::Fresh);
+        assert!(
+            fresh.1.edge_removals > 20 && fresh.1.triangle_flips > 5,
+            "{:?}",
+            fresh.1
+        );
+        assert_eq!(run(Evaluation::Verify), fresh);
+        assert_eq!(run(Evaluation::Cached), fresh);
+    }
 }

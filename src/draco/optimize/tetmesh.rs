@@ -285,24 +285,16 @@ impl TetMesh {
             .collect()
     }
 
-    /// Every edge, sorted.
-    pub fn sorted_edges(&self) -> Vec<[u32; 2]> {
-        let mut out: Vec<[u32; 2]> = self
-            .edge_tets
-            .keys()
-            .map(|&k| super::hash::edge_from_key(k))
-            .collect();
+    /// Every edge's [`edge_key`], sorted (the order of the sorted edges).
+    pub fn edge_keys(&self) -> Vec<u64> {
+        let mut out: Vec<u64> = self.edge_tets.keys().copied().collect();
         out.sort_unstable();
         out
     }
 
-    /// Every triangle, sorted.
-    pub fn sorted_triangles(&self) -> Vec<[u32; 3]> {
-        let mut out: Vec<[u32; 3]> = self
-            .triangle_tets
-            .keys()
-            .map(|&k| super::hash::triangle_from_key(k))
-            .collect();
+    /// Every triangle's [`triangle_key`], sorted (the order of the sorted triangles).
+    pub fn triangle_keys(&self) -> Vec<u128> {
+        let mut out: Vec<u128> = self.triangle_tets.keys().copied().collect();
         out.sort_unstable();
         out
     }
