@@ -446,7 +446,13 @@ fn global_energy(c: &AdjacencyComplex, corners: &[[u32; 4]], o: &OptimizeOptions
 
 /// A perturbed start: the grid scrambled by annealing without the image term.
 fn scrambled_grid() -> (AdjacencyComplex, Vec<[u32; 4]>) {
-    let truth = kuhn_grid(4, 3.0, 3);
+    scrambled(4, 3)
+}
+
+/// A jittered `n`×`n`×`n` grid (jitter seed `seed`) scrambled by annealing without the
+/// image term, and its corners.
+fn scrambled(n: u32, seed: u64) -> (AdjacencyComplex, Vec<[u32; 4]>) {
+    let truth = kuhn_grid(n, 3.0, seed);
     let corners = corners_of(&truth);
     let scramble = OptimizeOptions {
         omega_image: 0.0,
@@ -549,35 +555,37 @@ fn bad_options_and_inputs_are_errors() {
 /// evaluating every candidate at every pass, with and without the pair term's targets.
 #[test]
 fn kept_evaluations_equal_fresh_ones() {
-    let (start, corners) = scrambled_grid();
-    let pairs = PairTargets {
-        adjacent: pairs_of(&corners[..corners.len() / 2]),
-        neutral: vec![[1, 2], [1, 3]],
-    };
-    for (targets, seed) in [(PairTargets::default(), 3), (pairs, 5)] {
-        let options = OptimizeOptions {
-            seed,
-            ..test_options()
+    for (n, seed) in [(4, 3), (6, 11), (7, 12)] {
+        let (start, corners) = scrambled(n, seed);
+        let pairs = PairTargets {
+            adjacent: pairs_of(&corners[..corners.len() / 2]),
+            neutral: vec![[1, 2], [1, 3]],
         };
-        let run = |evaluation| {
-            optimize_evaluating(
-                &start,
-                &corners,
-                &targets,
-                1,
-                &options,
-                &Progress::none(),
-                evaluation,
-            )
-            .unwrap()
-        };
-        let fresh = run(Evaluation::Fresh);
-        assert!(
-            fresh.1.edge_removals > 20 && fresh.1.triangle_flips > 5,
-            "{:?}",
-            fresh.1
-        );
-        assert_eq!(run(Evaluation::Verify), fresh);
-        assert_eq!(run(Evaluation::Cached), fresh);
+        for targets in [PairTargets::default(), pairs] {
+            let options = OptimizeOptions {
+                seed,
+                ..test_options()
+            };
+            let run = |evaluation| {
+                optimize_evaluating(
+                    &start,
+                    &corners,
+                    &targets,
+                    1,
+                    &options,
+                    &Progress::none(),
+                    evaluation,
+                )
+                .unwrap()
+            };
+            let fresh = run(Evaluation::Fresh);
+            assert!(
+                fresh.1.edge_removals > 20 && fresh.1.triangle_flips > 5,
+                "{:?}",
+                fresh.1
+            );
+            assert_eq!(run(Evaluation::Verify), fresh);
+            assert_eq!(run(Evaluation::Cached), fresh);
+        }
     }
 }
