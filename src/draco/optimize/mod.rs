@@ -258,8 +258,17 @@ fn optimize_evaluating(
     let pair_set = pair_signs(&corner_set, complex, pairs, background, mesh.ext);
     report.corners = corner_set.len();
     report.matched_corners.0 = matched(&mesh, &corner_set);
-    let triangulations: Vec<moves::RingTriangulations> = (0..=options.exhaustive_ring_size)
-        .map(moves::polygon_triangulations)
+    // Every triangulation of the small rings, the fans of the larger ones up to
+    // FAN_TABLE_SIZE (larger rings compute their fans).
+    let triangulations: Vec<moves::RingTriangulations> = (0..=FAN_TABLE_SIZE
+        .max(options.exhaustive_ring_size))
+        .map(|n| {
+            if n <= options.exhaustive_ring_size {
+                moves::polygon_triangulations(n)
+            } else {
+                moves::fan_triangulations(n)
+            }
+        })
         .collect();
     let mut rng = Rng::new(options.seed);
     let steps_per_cycle = steps_per_cycle(options);
@@ -299,6 +308,9 @@ fn optimize_evaluating(
     };
     Ok((result, report))
 }
+
+/// Rings up to this size find their fan triangulations in a table.
+const FAN_TABLE_SIZE: usize = 24;
 
 /// Number of temperature steps of a full cycle (for progress fractions).
 fn steps_per_cycle(options: &OptimizeOptions) -> f64 {

@@ -40,8 +40,19 @@ pub(crate) struct Move {
     pub delta_energy: f64,
 }
 
-/// Every triangulation of a polygon of one size, as ring index triples.
-pub(crate) type RingTriangulations = Vec<Vec<[usize; 3]>>;
+/// A triangulation of a polygon, as ring index triples, with its diagonals.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Triangulation {
+    /// The triangles (ring index triples).
+    pub triangles: Vec<[usize; 3]>,
+    /// Each triangle's indices sorted, with its [`triple_rank`], in triangle order.
+    pub sorted: Vec<([usize; 3], usize)>,
+    /// The edges between non-consecutive ring vertices, in [`diagonals`] order.
+    pub diagonals: Vec<[usize; 2]>,
+}
+
+/// Every triangulation of a polygon of one size.
+pub(crate) type RingTriangulations = Vec<Triangulation>;
 
 /// What the evaluation needs besides the complex.
 pub(crate) struct EnergyContext<'a> {
@@ -51,7 +62,8 @@ pub(crate) struct EnergyContext<'a> {
     pub options: &'a OptimizeOptions,
     /// Outward vertex normals of the epidermal cells.
     pub normals: &'a [Vec3],
-    /// Triangulations of a polygon with `n` vertices, for `n` up to the exhaustive size.
+    /// Triangulations of a polygon with `n` vertices: all of them up to the exhaustive
+    /// size, the fans above (larger rings than the table compute their fans).
     pub triangulations: &'a [RingTriangulations],
     /// The sign of each vertex pair in the pair term by [`edge_key`] (the exterior as
     /// `mesh.ext`): −1 for image adjacencies, 0 for neutral pairs, absent +1.
@@ -79,10 +91,15 @@ impl EnergyContext<'_> {
     }
 }
 
+/// |volume| of a tetrahedron.
+fn tet_volume(p: [Vec3; 4]) -> f64 {
+    tetra_signed_volume(p[0], p[1], p[2], p[3]).abs()
+}
+
 /// Shape figures of a tetrahedron: |volume|, longest edge, eccentricity
 /// e = 1 − 216·√3·V²/A³ (0 for a regular tetrahedron, 1 for a flat one).
 fn tet_shape(p: [Vec3; 4]) -> (f64, f64, f64) {
-    let volume = tetra_signed_volume(p[0], p[1], p[2], p[3]).abs();
+    let volume = tet_volume(p);
     let mut longest: f64 = 0.0;
     for i in 0..4 {
         for j in i + 1..4 {
@@ -277,7 +294,7 @@ fn ring_cycle(ring_edges: &[[u32; 2]]) -> Option<Vec<u32>> {
     (cycle.len() == n && used.iter().all(|&u| u)).then_some(cycle)
 }
 
-/// Every triangulation of a convex polygon with vertices `0..n`, as index triples.
+/// Every triangulation of a convex polygon with vertices `0..n`.
 pub(crate) fn polygon_triangulations(n: usize) -> RingTriangulations {
     fn between(i: usize, j: usize) -> Vec<Vec<[usize; 3]>> {
         if j < i + 2 {
@@ -297,17 +314,40 @@ pub(crate) fn polygon_triangulations(n: usize) -> RingTriangulations {
         }
         out
     }
-    if n < 3 { Vec::new() } else { between(0, n - 1) }
+    if n < 3 {
+        Vec::new()
+    } else {
+        with_diagonals(between(0, n - 1), n)
+    }
 }
 
 /// The `n` fan triangulations of a polygon with vertices `0..n` (used for rings too
 /// large to enumerate every triangulation).
-fn fan_triangulations(n: usize) -> RingTriangulations {
-    (0..n)
+pub(crate) fn fan_triangulations(n: usize) -> RingTriangulations {
+    let fans = (0..n)
         .map(|i| {
             (1..n - 1)
                 .map(|k| [i, (i + k) % n, (i + k + 1) % n])
                 .collect()
+        })
+        .collect();
+    with_diagonals(fans, n)
+}
+
+/// The triangulations of an `n`-gon with their diagonals.
+fn with_diagonals(list: Vec<Vec<[usize; 3]>>, n: usize) -> RingTriangulations {
+    list.into_iter()
+        .map(|triangles| Triangulation {
+            diagonals: diagonals(&triangles, n),
+            sorted: triangles
+                .iter()
+                .map(|t| {
+                    let mut k = *t;
+                    k.sort_unstable();
+                    (k, triple_rank(k))
+                })
+                .collect(),
+            triangles,
         })
         .collect()
 }
@@ -325,6 +365,12 @@ fn diagonals(triangulation: &[[usize; 3]], n: usize) -> Vec<[usize; 2]> {
         }
     }
     out
+}
+
+/// The rank of a sorted index triple among the triples of `0..n` (combinatorial number
+/// system): a dense index below C(n, 3).
+fn triple_rank(k: [usize; 3]) -> usize {
+    k[0] + k[1] * (k[1] - 1) / 2 + k[2] * (k[2] - 1) * (k[2] - 2) / 6
 }
 
 /// Pushes `v` onto `deps` unless it is there.
@@ -385,42 +431,77 @@ pub(crate) fn evaluate_edge_removal(
     let options = ctx.options;
     let old = set_figures(&old_tets, &position, ctx.corners);
     let fans;
-    let triangulations: &[Vec<[usize; 3]>] = match ctx.triangulations.get(n) {
+    let triangulations: &[Triangulation] = match ctx.triangulations.get(n) {
         Some(list) if !list.is_empty() => list,
         _ => {
             fans = fan_triangulations(n);
             &fans
         }
     };
-    // Figures of the two tetrahedra (a, t), (b, t) of each ring triangle t, cached by
-    // its sorted ring indices: every triangulation is a sum of them.
-    let mut cache: Vec<Option<SetFigures>> = vec![None; n * n * n];
+    // Whether each ring diagonal is an edge already (0: not looked up yet, 1: no, 2: yes).
+    let mut diagonal_edge = vec![0u8; n * n];
+    // Per ring triangle t (by its sorted ring indices' rank): the volume figures of its two
+    // tetrahedra (a, t), (b, t), then all their figures; every triangulation sums them.
+    let ring_triangles = n * (n - 1) * (n - 2) / 6;
+    let mut volumes: Vec<Option<(f64, f64)>> = vec![None; ring_triangles];
+    let mut parts: Vec<Option<SetFigures>> = vec![None; ring_triangles];
+    let apex_tets =
+        |k: [usize; 3]| e.map(|apex| sorted4([ring[k[0]], ring[k[1]], ring[k[2]], apex]));
     let mut best: Option<(f64, f64, usize, Vec<[u32; 2]>)> = None;
     for (which, triangulation) in triangulations.iter().enumerate() {
-        let created: Vec<[u32; 2]> = diagonals(triangulation, n)
-            .into_iter()
-            .map(|[i, j]| sort2(ring[i], ring[j]))
-            .collect();
-        if created.iter().any(|d| mesh.has_edge(d[0], d[1])) {
+        let exists = triangulation.diagonals.iter().any(|&[i, j]| {
+            let known = &mut diagonal_edge[i * n + j];
+            if *known == 0 {
+                *known = if mesh.has_edge(ring[i], ring[j]) {
+                    2
+                } else {
+                    1
+                };
+            }
+            *known == 2
+        });
+        if exists {
             continue;
         }
         if n == 3 && mesh.has_triangle(sorted3([ring[0], ring[1], ring[2]])) {
             continue;
         }
-        let mut fig = SetFigures::EMPTY;
-        for t in triangulation {
-            let mut k = *t;
-            k.sort_unstable();
-            let slot = &mut cache[(k[0] * n + k[1]) * n + k[2]];
-            let part = *slot.get_or_insert_with(|| {
-                let tets = e.map(|apex| sorted4([ring[k[0]], ring[k[1]], ring[k[2]], apex]));
-                set_figures(&tets, &position, ctx.corners)
+        // The volume test first (the sums and minimum of set_figures, same order).
+        let mut volume = SetFigures::EMPTY.volume;
+        let mut smallest = SetFigures::EMPTY.smallest_volume;
+        for &(k, rank) in &triangulation.sorted {
+            let (v, s) = *volumes[rank].get_or_insert_with(|| {
+                let [ta, tb] = apex_tets(k).map(|t| tet_volume(t.map(&position)));
+                (
+                    SetFigures::EMPTY.volume + ta + tb,
+                    SetFigures::EMPTY.smallest_volume.min(ta).min(tb),
+                )
             });
-            fig = fig.merge(part);
+            volume += v;
+            smallest = smallest.min(s);
         }
-        if !volumes_match(&old, &fig, options.volume_tolerance) {
+        if !volumes_match(
+            &old,
+            &SetFigures {
+                volume,
+                smallest_volume: smallest,
+                ..SetFigures::EMPTY
+            },
+            options.volume_tolerance,
+        ) {
             continue;
         }
+        let mut fig = SetFigures::EMPTY;
+        for &(k, rank) in &triangulation.sorted {
+            let part = *parts[rank]
+                .get_or_insert_with(|| set_figures(&apex_tets(k), &position, ctx.corners));
+            fig = fig.merge(part);
+        }
+        let created: Vec<[u32; 2]> = triangulation
+            .diagonals
+            .iter()
+            .map(|&[i, j]| sort2(ring[i], ring[j]))
+            .collect();
         let delta_local = fig.delta_from(&old, 0.0, options) + ctx.pair_delta(&[e], &created);
         let delta_energy =
             delta_local + options.omega_adjacency * prior_delta(mesh, options, &[e], &created);
@@ -429,8 +510,8 @@ pub(crate) fn evaluate_edge_removal(
         }
     }
     let (delta_energy, delta_local, which, created) = best?;
-    let mut new = Vec::with_capacity(2 * triangulations[which].len());
-    for t in &triangulations[which] {
+    let mut new = Vec::with_capacity(2 * triangulations[which].triangles.len());
+    for t in &triangulations[which].triangles {
         for apex in e {
             new.push(sorted4([ring[t[0]], ring[t[1]], ring[t[2]], apex]));
         }

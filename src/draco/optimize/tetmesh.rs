@@ -54,6 +54,8 @@ pub(crate) struct TetMesh {
     triangle_tets: FxMap<u128, [u32; 2]>,
     edge_tets: FxMap<u64, u32>,
     neighbor_count: Vec<u32>,
+    /// Whether each vertex has an edge to the exterior.
+    epidermal: Vec<bool>,
 }
 
 impl TetMesh {
@@ -78,6 +80,7 @@ impl TetMesh {
             triangle_tets: FxMap::default(),
             edge_tets: FxMap::default(),
             neighbor_count: vec![0; n + 1],
+            epidermal: vec![false; n + 1],
         };
         for &t in inner {
             let t = sorted4(t);
@@ -139,9 +142,13 @@ impl TetMesh {
         for e in edges(t) {
             let count = self.edge_tets.entry(edge_key(e)).or_insert(0);
             *count += 1;
-            if *count == 1 && e[1] != self.ext {
-                self.neighbor_count[e[0] as usize] += 1;
-                self.neighbor_count[e[1] as usize] += 1;
+            if *count == 1 {
+                if e[1] != self.ext {
+                    self.neighbor_count[e[0] as usize] += 1;
+                    self.neighbor_count[e[1] as usize] += 1;
+                } else {
+                    self.epidermal[e[0] as usize] = true;
+                }
             }
         }
         for v in t {
@@ -179,6 +186,8 @@ impl TetMesh {
                 if e[1] != self.ext {
                     self.neighbor_count[e[0] as usize] -= 1;
                     self.neighbor_count[e[1] as usize] -= 1;
+                } else {
+                    self.epidermal[e[0] as usize] = false;
                 }
             }
         }
@@ -238,7 +247,7 @@ impl TetMesh {
 
     /// Whether `v` is an epidermal cell (adjacent to the exterior).
     pub fn is_epidermal(&self, v: u32) -> bool {
-        v != self.ext && self.has_edge(v, self.ext)
+        v != self.ext && self.epidermal[v as usize]
     }
 
     /// Number of cell neighbours of `v`, the exterior not counted.
