@@ -465,26 +465,40 @@ impl Evaluation {
 struct Entry {
     /// The value of [`Annealer::clock`] at which the evaluation holds.
     time: u64,
-    /// The vertices it depends on (see [`moves::evaluate_edge_removal`]).
+    /// The value of [`Annealer::clock`] at which [`Entry::valid`] holds.
+    valid_time: u64,
+    /// The vertices it depends on (see [`moves::evaluate_edge_removal`]): the candidate's
+    /// own `own` vertices first.
     deps: Vec<u32>,
+    /// Number of the candidate's own vertices (2 for an edge, 3 for a triangle).
+    own: usize,
     /// The evaluated move (`None`: nothing flippable).
     found: Option<Move>,
-    /// [`moves::still_valid`] of the move at `time`.
+    /// [`moves::still_valid`] of the move at `valid_time`.
     valid: bool,
 }
 
-/// The annealing's state across its passes: the complex, a mutation clock with, for each
-/// vertex, the clock of the last change of a tetrahedron containing it, and the candidates'
-/// evaluations of the last pass of each kind (sorted by candidate key).
+/// The annealing's state across its passes: the complex, a mutation clock, and for each
+/// vertex the clock of the last change of a tetrahedron containing it ([`Annealer::stamps`])
+/// and of its neighbour count or epidermal status, for each edge the clock of its last
+/// appearance or disappearance, and the candidates' evaluations of the last pass of each
+/// kind (sorted by candidate key).
 ///
-/// An evaluation depends only on the tetrahedra containing one of its vertices
-/// ([`Entry::deps`], the exterior aside: what it reads of the exterior, its edges and
-/// triangles, involves another of the vertices too, and its normal and neighbour count are
-/// not read), so it is kept while none of them changed: it is then the value a fresh
-/// evaluation would give, bit for bit. The validity of a move ([`moves::still_valid`])
-/// reads only simplices of two or more of its vertices (exterior included), so it is
-/// kept while fewer than two of them changed. The result is that of evaluating every
-/// candidate at every pass.
+/// An evaluation reads only (see [`moves::evaluate_edge_removal`]) the tetrahedra around
+/// the candidate, the existence of edges (and, for a ring of 3, of the triangle) between
+/// its vertices [`Entry::deps`], their neighbour counts and epidermal status (only to
+/// choose and price a move: not when there is none), the normals of the candidate's own
+/// vertices (only when the exterior is among them) and fixed data. It is kept, being then
+/// bit for bit what a fresh evaluation would give, unless one of these may have changed
+/// since: every own vertex but the exterior had a tetrahedron changed (those around the
+/// candidate are among them), an edge between two of its vertices appeared or disappeared
+/// (both had a tetrahedron changed, the exterior aside), all of a 3-ring's vertices but the
+/// exterior had a tetrahedron changed, one of its vertices had its neighbour count or
+/// status changed (for a move), or an own vertex had a tetrahedron changed with the
+/// exterior among the vertices. The validity of a move ([`moves::still_valid`]) reads only
+/// simplices of two or more of its vertices (exterior included), so it is kept while fewer
+/// than two of them had a tetrahedron changed; otherwise it is tested again. The result is
+/// that of evaluating every candidate at every pass.
 struct Annealer<'a> {
     mesh: TetMesh,
     corners: &'a FxSet<u128>,
@@ -496,6 +510,11 @@ struct Annealer<'a> {
     clock: u64,
     /// The clock after the last move that added or removed a tetrahedron of each vertex.
     stamps: Vec<u64>,
+    /// The clock after the last move that changed each vertex's neighbour count or
+    /// epidermal status (an edge of it appeared or disappeared).
+    count_stamps: Vec<u64>,
+    /// The clock after the last move that made each edge (by key) appear or disappear.
+    edge_flips: FxMap<u64, u64>,
     edges: Vec<(u64, Entry)>,
     triangles: Vec<(u128, Entry)>,
 }
@@ -503,9 +522,26 @@ struct Annealer<'a> {
 /// The evaluation of the candidate with key `K`.
 type Evaluate<K> = fn(&TetMesh, &EnergyContext, K, &mut Vec<u32>) -> Option<Move>;
 
+/// The work a candidate's entry needs at the start of a pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Work {
+    /// None: kept as it is.
+    Keep,
+    /// Its move's validity is tested again.
+    Validate,
+    /// It is evaluated.
+    Evaluate,
+}
+
+/// What the parallel work of a pass found for an entry.
+enum Done {
+    Validity(bool),
+    Evaluation(Entry),
+}
+
 impl<'a> Annealer<'a> {
     fn new(
-        mesh: TetMesh,
+        mut mesh: TetMesh,
         corners: &'a FxSet<u128>,
         pairs: &'a FxMap<u64, f64>,
         options: &'a OptimizeOptions,
@@ -513,6 +549,7 @@ impl<'a> Annealer<'a> {
         evaluation: Evaluation,
     ) -> Self {
         let stamps = vec![0; mesh.positions.len()];
+        mesh.take_flipped_edges();
         Annealer {
             mesh,
             corners,
@@ -521,96 +558,184 @@ impl<'a> Annealer<'a> {
             triangulations,
             evaluation,
             clock: 0,
+            count_stamps: stamps.clone(),
             stamps,
+            edge_flips: FxMap::default(),
             edges: Vec::new(),
             triangles: Vec::new(),
         }
     }
 
-    /// Whether no tetrahedron of a vertex of `entry` (the exterior aside) changed since
-    /// its evaluation.
+    /// Whether the evaluation of `entry` still holds (see [`Annealer`]).
     fn up_to_date(&self, entry: &Entry) -> bool {
         let ext = self.mesh.ext;
-        entry
-            .deps
-            .iter()
-            .all(|&v| v == ext || self.stamps[v as usize] <= entry.time)
+        let time = entry.time;
+        let changed = |v: u32| v != ext && self.stamps[v as usize] > time;
+        if !entry.deps.iter().any(|&v| changed(v)) {
+            return true;
+        }
+        let (own, ring) = entry.deps.split_at(entry.own.min(entry.deps.len()));
+        // The tetrahedra around the candidate.
+        if own.iter().all(|&v| v == ext || changed(v)) {
+            return false;
+        }
+        // The normals of the own vertices (read when the exterior is a vertex).
+        let exterior = entry.deps.contains(&ext);
+        if exterior && own.iter().any(|&v| changed(v)) {
+            return false;
+        }
+        // Neighbour counts and epidermal status (read to choose and price a move).
+        if entry.found.is_some()
+            && entry
+                .deps
+                .iter()
+                .any(|&v| v != ext && self.count_stamps[v as usize] > time)
+        {
+            return false;
+        }
+        // A 3-ring's triangle.
+        if ring.len() == 3 && ring.iter().all(|&v| v == ext || changed(v)) {
+            return false;
+        }
+        // Edges between two vertices.
+        let flipped = |a: u32, b: u32| {
+            let key = edge_key(tetmesh::sort2(a, b));
+            self.edge_flips.get(&key).is_some_and(|&t| t > time)
+        };
+        for (i, &a) in entry.deps.iter().enumerate() {
+            if !changed(a) {
+                continue;
+            }
+            if exterior && flipped(a, ext) {
+                return false;
+            }
+            for &b in &entry.deps[i + 1..] {
+                if changed(b) && flipped(a, b) {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Whether fewer than two vertices of `entry` (the exterior included) had a
-    /// tetrahedron changed since its evaluation, so that its move's validity holds.
+    /// tetrahedron changed since its validity test, so that its move's validity holds.
     fn validity_kept(&self, entry: &Entry) -> bool {
         entry
             .deps
             .iter()
-            .filter(|&&v| self.stamps[v as usize] > entry.time)
+            .filter(|&&v| self.stamps[v as usize] > entry.valid_time)
             .count()
             < 2
     }
 
-    /// The entries of `keys` (sorted): those of `old` (sorted) that are up to date, the
-    /// others evaluated in parallel (in key order, so independent of the thread count).
+    /// The entries of `keys` (sorted; candidates with `own` vertices): those of `old`
+    /// (sorted) that are up to date, their validity tested again where it may have
+    /// changed, the others evaluated; the tests and evaluations run in parallel, in key
+    /// order (so independent of the thread count).
     fn refresh<K: Copy + Ord + Send + Sync>(
         &self,
         old: Vec<(K, Entry)>,
         keys: Vec<K>,
+        own: usize,
         evaluate: Evaluate<K>,
     ) -> Result<Vec<(K, Entry)>> {
         let keep = self.evaluation.keeps();
+        let verify = self.evaluation.verifies();
+        let now = self.clock;
         let mut out: Vec<(K, Option<Entry>)> = Vec::with_capacity(keys.len());
+        let mut work: Vec<(usize, Work)> = Vec::new();
         let mut old = old.into_iter().peekable();
         for k in keys {
             while old.next_if(|(o, _)| *o < k).is_some() {}
             let kept = old
                 .next_if(|(o, e)| *o == k && keep && self.up_to_date(e))
-                .map(|(_, mut e)| {
-                    e.time = self.clock;
-                    e
-                });
-            out.push((k, kept));
-        }
-        let verify = self.evaluation.verifies();
-        let missing: Vec<usize> = (0..out.len())
-            .filter(|&i| verify || out[i].1.is_none())
-            .collect();
-        if !missing.is_empty() {
-            let normals = self.mesh.vertex_normals();
-            let ctx = EnergyContext {
-                corners: self.corners,
-                options: self.options,
-                normals: &normals,
-                triangulations: self.triangulations,
-                pairs: self.pairs,
+                .map(|(_, e)| e);
+            let todo = match kept {
+                Some(mut e) => {
+                    e.time = now;
+                    let todo = if e.found.is_some() && !self.validity_kept(&e) {
+                        Work::Validate
+                    } else {
+                        e.valid_time = now;
+                        Work::Keep
+                    };
+                    out.push((k, Some(e)));
+                    todo
+                }
+                None => {
+                    out.push((k, None));
+                    Work::Evaluate
+                }
             };
-            let mesh = &self.mesh;
-            let time = self.clock;
-            let fresh: Vec<Entry> = missing
-                .par_iter()
-                .map(|&i| {
+            if todo != Work::Keep || verify {
+                work.push((out.len() - 1, if verify { Work::Evaluate } else { todo }));
+            }
+        }
+        if work.is_empty() {
+            return Ok(out.into_iter().filter_map(|(k, e)| Some((k, e?))).collect());
+        }
+        let normals = if work.iter().any(|w| w.1 == Work::Evaluate) {
+            self.mesh.vertex_normals()
+        } else {
+            Vec::new()
+        };
+        let ctx = EnergyContext {
+            corners: self.corners,
+            options: self.options,
+            normals: &normals,
+            triangulations: self.triangulations,
+            pairs: self.pairs,
+        };
+        let mesh = &self.mesh;
+        let done: Vec<Done> = work
+            .par_iter()
+            .map(|&(i, todo)| match (todo, &out[i].1) {
+                (Work::Validate, Some(Entry { found: Some(m), .. })) => {
+                    Done::Validity(moves::still_valid(mesh, m))
+                }
+                _ => {
                     let mut deps = Vec::new();
                     let found = evaluate(mesh, &ctx, out[i].0, &mut deps);
                     let valid = found.as_ref().is_some_and(|m| moves::still_valid(mesh, m));
-                    Entry {
-                        time,
+                    Done::Evaluation(Entry {
+                        time: now,
+                        valid_time: now,
                         deps,
+                        own,
                         found,
                         valid,
-                    }
-                })
-                .collect();
-            for (i, entry) in missing.into_iter().zip(fresh) {
-                let slot = &mut out[i].1;
-                if let Some(kept) = slot {
-                    if kept.found != entry.found || kept.valid != entry.valid {
+                    })
+                }
+            })
+            .collect();
+        for ((i, _), done) in work.into_iter().zip(done) {
+            let slot = &mut out[i].1;
+            match (done, slot) {
+                (Done::Validity(valid), Some(kept)) => {
+                    kept.valid = valid;
+                    kept.valid_time = now;
+                }
+                (Done::Evaluation(fresh), Some(kept)) => {
+                    // Verifying: a kept entry (its validity kept or tested again now).
+                    let valid_now = kept.valid_time == now || self.validity_kept(kept);
+                    if kept.found != fresh.found || (valid_now && kept.valid != fresh.valid) {
                         return Err(Error::new(
                             ErrorKind::Algorithm,
                             format!(
-                                "optimize: a kept evaluation is out of date: {kept:?}, fresh {entry:?}"
+                                "optimize: a kept evaluation is out of date: {kept:?}, fresh {fresh:?}"
                             ),
                         ));
                     }
-                } else {
-                    *slot = Some(entry);
+                    if !valid_now {
+                        kept.valid = fresh.valid;
+                        kept.valid_time = now;
+                    }
+                }
+                (done, slot) => {
+                    if let Done::Evaluation(fresh) = done {
+                        *slot = Some(fresh);
+                    }
                 }
             }
         }
@@ -631,7 +756,7 @@ impl<'a> Annealer<'a> {
     /// The edge-removal pass at `temperature`; returns the number of accepted moves.
     fn edge_removals(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
         let old = std::mem::take(&mut self.edges);
-        let entries = self.refresh(old, self.mesh.edge_keys(), |mesh, ctx, k, deps| {
+        let entries = self.refresh(old, self.mesh.edge_keys(), 2, |mesh, ctx, k, deps| {
             moves::evaluate_edge_removal(mesh, ctx, hash::edge_from_key(k), deps)
         })?;
         let mut touched: FxSet<u64> = FxSet::default();
@@ -658,7 +783,7 @@ impl<'a> Annealer<'a> {
     /// The 2→3 triangle flip pass at `temperature`; returns the number of accepted moves.
     fn triangle_flips(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
         let old = std::mem::take(&mut self.triangles);
-        let entries = self.refresh(old, self.mesh.triangle_keys(), |mesh, ctx, k, deps| {
+        let entries = self.refresh(old, self.mesh.triangle_keys(), 3, |mesh, ctx, k, deps| {
             moves::evaluate_triangle_flip(mesh, ctx, hash::triangle_from_key(k), deps)
         })?;
         let mut touched: FxSet<u128> = FxSet::default();
@@ -732,6 +857,15 @@ impl<'a> Annealer<'a> {
             })?;
             for v in t {
                 self.stamps[v as usize] = self.clock;
+            }
+        }
+        let ext = self.mesh.ext;
+        for key in self.mesh.take_flipped_edges() {
+            self.edge_flips.insert(key, self.clock);
+            for v in hash::edge_from_key(key) {
+                if v != ext {
+                    self.count_stamps[v as usize] = self.clock;
+                }
             }
         }
         Ok(true)

@@ -56,6 +56,8 @@ pub(crate) struct TetMesh {
     neighbor_count: Vec<u32>,
     /// Whether each vertex has an edge to the exterior.
     epidermal: Vec<bool>,
+    /// The edges that appeared or disappeared since the last [`TetMesh::take_flipped_edges`].
+    flipped: Vec<u64>,
 }
 
 impl TetMesh {
@@ -81,6 +83,7 @@ impl TetMesh {
             edge_tets: FxMap::default(),
             neighbor_count: vec![0; n + 1],
             epidermal: vec![false; n + 1],
+            flipped: Vec::new(),
         };
         for &t in inner {
             let t = sorted4(t);
@@ -143,6 +146,7 @@ impl TetMesh {
             let count = self.edge_tets.entry(edge_key(e)).or_insert(0);
             *count += 1;
             if *count == 1 {
+                self.flipped.push(edge_key(e));
                 if e[1] != self.ext {
                     self.neighbor_count[e[0] as usize] += 1;
                     self.neighbor_count[e[1] as usize] += 1;
@@ -183,6 +187,7 @@ impl TetMesh {
             *count -= 1;
             if *count == 0 {
                 self.edge_tets.remove(&key);
+                self.flipped.push(key);
                 if e[1] != self.ext {
                     self.neighbor_count[e[0] as usize] -= 1;
                     self.neighbor_count[e[1] as usize] -= 1;
@@ -199,6 +204,12 @@ impl TetMesh {
                 .expect("vertex incidence");
             list.swap_remove(at);
         }
+    }
+
+    /// The keys ([`edge_key`]) of the edges that appeared or disappeared (possibly both)
+    /// since the last call, which empties the log.
+    pub fn take_flipped_edges(&mut self) -> Vec<u64> {
+        std::mem::take(&mut self.flipped)
     }
 
     /// The tetrahedron `id` (sorted vertices).
