@@ -227,38 +227,67 @@ pub fn optimize_with_targets(
     options: &OptimizeOptions,
     progress: &Progress,
 ) -> Result<(AdjacencyComplex, OptimizeReport)> {
+    optimize_evaluating(
+        complex,
+        corners,
+        pairs,
+        background,
+        options,
+        progress,
+        Evaluation::Cached,
+    )
+}
+
+/// [`optimize_with_targets`] with the candidates evaluated as `evaluation` says.
+fn optimize_evaluating(
+    complex: &AdjacencyComplex,
+    corners: &[[u32; 4]],
+    pairs: &PairTargets,
+    background: u32,
+    options: &OptimizeOptions,
+    progress: &Progress,
+    evaluation: Evaluation,
+) -> Result<(AdjacencyComplex, OptimizeReport)> {
     options.validate()?;
     validate_complex(complex)?;
     let mut report = OptimizeReport::default();
     let inner = clean_tetrahedrization(&complex.tetrahedra, None);
-    let mut mesh = TetMesh::with_exterior(&complex.positions, &inner)
+    let mesh = TetMesh::with_exterior(&complex.positions, &inner)
         .map_err(|e| Error::invalid(format!("optimize: input complex: {}", e.message)))?;
     let corner_set = corner_keys(complex, corners, background, mesh.ext);
     let pair_set = pair_signs(&corner_set, complex, pairs, background, mesh.ext);
     report.corners = corner_set.len();
     report.matched_corners.0 = matched(&mesh, &corner_set);
-    let triangulations: Vec<moves::RingTriangulations> = (0..=options.exhaustive_ring_size)
-        .map(moves::polygon_triangulations)
+    // Every triangulation of the small rings, the fans of the larger ones up to
+    // FAN_TABLE_SIZE (larger rings compute their fans).
+    let triangulations: Vec<moves::RingTriangulations> = (0..=FAN_TABLE_SIZE
+        .max(options.exhaustive_ring_size))
+        .map(|n| {
+            if n <= options.exhaustive_ring_size {
+                moves::polygon_triangulations(n)
+            } else {
+                moves::fan_triangulations(n)
+            }
+        })
         .collect();
     let mut rng = Rng::new(options.seed);
     let steps_per_cycle = steps_per_cycle(options);
+    let mut annealer = Annealer::new(
+        mesh,
+        &corner_set,
+        &pair_set,
+        options,
+        &triangulations,
+        evaluation,
+    );
     for cycle in 0..options.cycles {
         let mut temperature = options.initial_temperature;
         let mut flips = usize::MAX;
         let mut step = 0;
         while temperature > options.minimal_temperature && flips > 0 {
             temperature *= options.lambda;
-            let mut pass = Pass {
-                mesh: &mut mesh,
-                corners: &corner_set,
-                pairs: &pair_set,
-                options,
-                triangulations: &triangulations,
-                temperature,
-                rng: &mut rng,
-            };
-            let removals = pass.edge_removals()?;
-            let triangle_flips = pass.triangle_flips()?;
+            let removals = annealer.edge_removals(temperature, &mut rng)?;
+            let triangle_flips = annealer.triangle_flips(temperature, &mut rng)?;
             flips = removals + triangle_flips;
             report.edge_removals += removals;
             report.triangle_flips += triangle_flips;
@@ -269,6 +298,7 @@ pub fn optimize_with_targets(
             progress.report("optimize", fraction)?;
         }
     }
+    let mesh = annealer.mesh;
     report.matched_corners.1 = matched(&mesh, &corner_set);
     let tetrahedra = clean_tetrahedrization(&mesh.inner_tets(), Some(options.min_cell_neighbors));
     let result = AdjacencyComplex {
@@ -278,6 +308,9 @@ pub fn optimize_with_targets(
     };
     Ok((result, report))
 }
+
+/// Rings up to this size find their fan triangulations in a table.
+const FAN_TABLE_SIZE: usize = 24;
 
 /// Number of temperature steps of a full cycle (for progress fractions).
 fn steps_per_cycle(options: &OptimizeOptions) -> f64 {
@@ -387,26 +420,266 @@ fn matched(mesh: &TetMesh, corners: &FxSet<u128>) -> usize {
         .count()
 }
 
-/// One temperature step's state.
-struct Pass<'a> {
-    mesh: &'a mut TetMesh,
+/// How the passes evaluate their candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Evaluation {
+    /// Keep each candidate's evaluation (and its move's validity) while it is up to date
+    /// (see [`Annealer`]).
+    Cached,
+    /// Evaluate every candidate at every pass and test each move's validity when it is
+    /// tried (the computation the cache must reproduce; for tests).
+    #[cfg(test)]
+    Fresh,
+    /// [`Evaluation::Cached`], checking every kept evaluation and validity against a
+    /// fresh one (an error when they differ; for tests).
+    #[cfg(test)]
+    Verify,
+}
+
+impl Evaluation {
+    /// Whether evaluations and validities are kept while up to date.
+    fn keeps(self) -> bool {
+        match self {
+            Evaluation::Cached => true,
+            #[cfg(test)]
+            Evaluation::Fresh => false,
+            #[cfg(test)]
+            Evaluation::Verify => true,
+        }
+    }
+
+    /// Whether kept evaluations and validities are checked against fresh ones.
+    fn verifies(self) -> bool {
+        match self {
+            Evaluation::Cached => false,
+            #[cfg(test)]
+            Evaluation::Fresh => false,
+            #[cfg(test)]
+            Evaluation::Verify => true,
+        }
+    }
+}
+
+/// A candidate's evaluation and what it depends on.
+#[derive(Debug)]
+struct Entry {
+    /// The value of [`Annealer::clock`] at which the evaluation holds.
+    time: u64,
+    /// The value of [`Annealer::clock`] at which [`Entry::valid`] holds.
+    valid_time: u64,
+    /// The vertices it depends on (see [`moves::evaluate_edge_removal`]): the candidate's
+    /// own `own` vertices first.
+    deps: Vec<u32>,
+    /// Number of the candidate's own vertices (2 for an edge, 3 for a triangle).
+    own: usize,
+    /// The evaluated move (`None`: nothing flippable).
+    found: Option<Move>,
+    /// [`moves::still_valid`] of the move at `valid_time`.
+    valid: bool,
+}
+
+/// The annealing's state across its passes: the complex, a mutation clock, and for each
+/// vertex the clock of the last change of a tetrahedron containing it ([`Annealer::stamps`])
+/// and of its neighbour count or epidermal status, for each edge the clock of its last
+/// appearance or disappearance, and the candidates' evaluations of the last pass of each
+/// kind (sorted by candidate key).
+///
+/// An evaluation reads only (see [`moves::evaluate_edge_removal`]) the tetrahedra around
+/// the candidate, the existence of edges (and, for a ring of 3, of the triangle) between
+/// its vertices [`Entry::deps`], their neighbour counts and epidermal status (only to
+/// choose and price a move: not when there is none), the normals of the candidate's own
+/// vertices (only when the exterior is among them) and fixed data. It is kept, being then
+/// bit for bit what a fresh evaluation would give, unless one of these may have changed
+/// since: every own vertex but the exterior had a tetrahedron changed (those around the
+/// candidate are among them), an edge between two of its vertices appeared or disappeared
+/// (both had a tetrahedron changed, the exterior aside), all of a 3-ring's vertices but the
+/// exterior had a tetrahedron changed, one of its vertices had its neighbour count or
+/// status changed (for a move), or an own vertex had a tetrahedron changed with the
+/// exterior among the vertices. The validity of a move ([`moves::still_valid`]) reads only
+/// simplices of two or more of its vertices (exterior included), so it is kept while fewer
+/// than two of them had a tetrahedron changed; otherwise it is tested again. The result is
+/// that of evaluating every candidate at every pass.
+struct Annealer<'a> {
+    mesh: TetMesh,
     corners: &'a FxSet<u128>,
     pairs: &'a FxMap<u64, f64>,
     options: &'a OptimizeOptions,
     triangulations: &'a [moves::RingTriangulations],
-    temperature: f64,
-    rng: &'a mut Rng,
+    evaluation: Evaluation,
+    /// Number of moves applied.
+    clock: u64,
+    /// The clock after the last move that added or removed a tetrahedron of each vertex.
+    stamps: Vec<u64>,
+    /// The clock after the last move that changed each vertex's neighbour count or
+    /// epidermal status (an edge of it appeared or disappeared).
+    count_stamps: Vec<u64>,
+    /// The clock after the last move that made each edge (by key) appear or disappear.
+    edge_flips: FxMap<u64, u64>,
+    edges: Vec<(u64, Entry)>,
+    triangles: Vec<(u128, Entry)>,
 }
 
-impl Pass<'_> {
-    /// Evaluates `candidates` with `evaluate` in parallel, in candidate order, then
-    /// sorts by ascending ΔE (stable, so ties keep the candidate order).
-    fn evaluate<C: Sync + Copy>(
+/// The evaluation of the candidate with key `K`.
+type Evaluate<K> = fn(&TetMesh, &EnergyContext, K, &mut Vec<u32>) -> Option<Move>;
+
+/// The work a candidate's entry needs at the start of a pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Work {
+    /// None: kept as it is.
+    Keep,
+    /// Its move's validity is tested again.
+    Validate,
+    /// It is evaluated.
+    Evaluate,
+}
+
+/// What the parallel work of a pass found for an entry.
+enum Done {
+    Validity(bool),
+    Evaluation(Entry),
+}
+
+impl<'a> Annealer<'a> {
+    fn new(
+        mut mesh: TetMesh,
+        corners: &'a FxSet<u128>,
+        pairs: &'a FxMap<u64, f64>,
+        options: &'a OptimizeOptions,
+        triangulations: &'a [moves::RingTriangulations],
+        evaluation: Evaluation,
+    ) -> Self {
+        let stamps = vec![0; mesh.positions.len()];
+        mesh.take_flipped_edges();
+        Annealer {
+            mesh,
+            corners,
+            pairs,
+            options,
+            triangulations,
+            evaluation,
+            clock: 0,
+            count_stamps: stamps.clone(),
+            stamps,
+            edge_flips: FxMap::default(),
+            edges: Vec::new(),
+            triangles: Vec::new(),
+        }
+    }
+
+    /// Whether the evaluation of `entry` still holds (see [`Annealer`]).
+    fn up_to_date(&self, entry: &Entry) -> bool {
+        let ext = self.mesh.ext;
+        let time = entry.time;
+        let changed = |v: u32| v != ext && self.stamps[v as usize] > time;
+        if !entry.deps.iter().any(|&v| changed(v)) {
+            return true;
+        }
+        let (own, ring) = entry.deps.split_at(entry.own.min(entry.deps.len()));
+        // The tetrahedra around the candidate.
+        if own.iter().all(|&v| v == ext || changed(v)) {
+            return false;
+        }
+        // The normals of the own vertices (read when the exterior is a vertex).
+        let exterior = entry.deps.contains(&ext);
+        if exterior && own.iter().any(|&v| changed(v)) {
+            return false;
+        }
+        // Neighbour counts and epidermal status (read to choose and price a move).
+        if entry.found.is_some()
+            && entry
+                .deps
+                .iter()
+                .any(|&v| v != ext && self.count_stamps[v as usize] > time)
+        {
+            return false;
+        }
+        // A 3-ring's triangle.
+        if ring.len() == 3 && ring.iter().all(|&v| v == ext || changed(v)) {
+            return false;
+        }
+        // Edges between two vertices.
+        let flipped = |a: u32, b: u32| {
+            let key = edge_key(tetmesh::sort2(a, b));
+            self.edge_flips.get(&key).is_some_and(|&t| t > time)
+        };
+        for (i, &a) in entry.deps.iter().enumerate() {
+            if !changed(a) {
+                continue;
+            }
+            if exterior && flipped(a, ext) {
+                return false;
+            }
+            for &b in &entry.deps[i + 1..] {
+                if changed(b) && flipped(a, b) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Whether fewer than two vertices of `entry` (the exterior included) had a
+    /// tetrahedron changed since its validity test, so that its move's validity holds.
+    fn validity_kept(&self, entry: &Entry) -> bool {
+        entry
+            .deps
+            .iter()
+            .filter(|&&v| self.stamps[v as usize] > entry.valid_time)
+            .count()
+            < 2
+    }
+
+    /// The entries of `keys` (sorted; candidates with `own` vertices): those of `old`
+    /// (sorted) that are up to date, their validity tested again where it may have
+    /// changed, the others evaluated; the tests and evaluations run in parallel, in key
+    /// order (so independent of the thread count).
+    fn refresh<K: Copy + Ord + Send + Sync>(
         &self,
-        candidates: &[C],
-        evaluate: impl Fn(&TetMesh, &EnergyContext, C) -> Option<Move> + Sync,
-    ) -> Vec<Move> {
-        let normals = self.mesh.vertex_normals();
+        old: Vec<(K, Entry)>,
+        keys: Vec<K>,
+        own: usize,
+        evaluate: Evaluate<K>,
+    ) -> Result<Vec<(K, Entry)>> {
+        let keep = self.evaluation.keeps();
+        let verify = self.evaluation.verifies();
+        let now = self.clock;
+        let mut out: Vec<(K, Option<Entry>)> = Vec::with_capacity(keys.len());
+        let mut work: Vec<(usize, Work)> = Vec::new();
+        let mut old = old.into_iter().peekable();
+        for k in keys {
+            while old.next_if(|(o, _)| *o < k).is_some() {}
+            let kept = old
+                .next_if(|(o, e)| *o == k && keep && self.up_to_date(e))
+                .map(|(_, e)| e);
+            let todo = match kept {
+                Some(mut e) => {
+                    e.time = now;
+                    let todo = if e.found.is_some() && !self.validity_kept(&e) {
+                        Work::Validate
+                    } else {
+                        e.valid_time = now;
+                        Work::Keep
+                    };
+                    out.push((k, Some(e)));
+                    todo
+                }
+                None => {
+                    out.push((k, None));
+                    Work::Evaluate
+                }
+            };
+            if todo != Work::Keep || verify {
+                work.push((out.len() - 1, if verify { Work::Evaluate } else { todo }));
+            }
+        }
+        if work.is_empty() {
+            return Ok(out.into_iter().filter_map(|(k, e)| Some((k, e?))).collect());
+        }
+        let normals = if work.iter().any(|w| w.1 == Work::Evaluate) {
+            self.mesh.vertex_normals()
+        } else {
+            Vec::new()
+        };
         let ctx = EnergyContext {
             corners: self.corners,
             options: self.options,
@@ -414,70 +687,166 @@ impl Pass<'_> {
             triangulations: self.triangulations,
             pairs: self.pairs,
         };
-        let mesh: &TetMesh = self.mesh;
-        let mut moves: Vec<Move> = candidates
+        let mesh = &self.mesh;
+        let done: Vec<Done> = work
             .par_iter()
-            .filter_map(|&c| evaluate(mesh, &ctx, c))
+            .map(|&(i, todo)| match (todo, &out[i].1) {
+                (Work::Validate, Some(Entry { found: Some(m), .. })) => {
+                    Done::Validity(moves::still_valid(mesh, m))
+                }
+                _ => {
+                    let mut deps = Vec::new();
+                    let found = evaluate(mesh, &ctx, out[i].0, &mut deps);
+                    let valid = found.as_ref().is_some_and(|m| moves::still_valid(mesh, m));
+                    Done::Evaluation(Entry {
+                        time: now,
+                        valid_time: now,
+                        deps,
+                        own,
+                        found,
+                        valid,
+                    })
+                }
+            })
             .collect();
-        moves.sort_by(|a, b| a.delta_energy.total_cmp(&b.delta_energy));
-        moves
+        for ((i, _), done) in work.into_iter().zip(done) {
+            let slot = &mut out[i].1;
+            match (done, slot) {
+                (Done::Validity(valid), Some(kept)) => {
+                    kept.valid = valid;
+                    kept.valid_time = now;
+                }
+                (Done::Evaluation(fresh), Some(kept)) => {
+                    // Verifying: a kept entry (its validity kept or tested again now).
+                    let valid_now = kept.valid_time == now || self.validity_kept(kept);
+                    if kept.found != fresh.found || (valid_now && kept.valid != fresh.valid) {
+                        return Err(Error::new(
+                            ErrorKind::Algorithm,
+                            format!(
+                                "optimize: a kept evaluation is out of date: {kept:?}, fresh {fresh:?}"
+                            ),
+                        ));
+                    }
+                    if !valid_now {
+                        kept.valid = fresh.valid;
+                        kept.valid_time = now;
+                    }
+                }
+                (done, slot) => {
+                    if let Done::Evaluation(fresh) = done {
+                        *slot = Some(fresh);
+                    }
+                }
+            }
+        }
+        Ok(out.into_iter().filter_map(|(k, e)| Some((k, e?))).collect())
     }
 
-    /// The edge-removal pass; returns the number of accepted moves.
-    fn edge_removals(&mut self) -> Result<usize> {
-        let candidates = self.mesh.sorted_edges();
-        let moves = self.evaluate(&candidates, moves::evaluate_edge_removal);
+    /// The indices of the entries with a move by ascending ΔE, ties in key order.
+    fn order<K>(entries: &[(K, Entry)]) -> Vec<usize> {
+        let mut order: Vec<(f64, usize)> = entries
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (_, e))| e.found.as_ref().map(|m| (m.delta_energy, i)))
+            .collect();
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        order.into_iter().map(|(_, i)| i).collect()
+    }
+
+    /// The edge-removal pass at `temperature`; returns the number of accepted moves.
+    fn edge_removals(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
+        let old = std::mem::take(&mut self.edges);
+        let entries = self.refresh(old, self.mesh.edge_keys(), 2, |mesh, ctx, k, deps| {
+            moves::evaluate_edge_removal(mesh, ctx, hash::edge_from_key(k), deps)
+        })?;
         let mut touched: FxSet<u64> = FxSet::default();
         let mut accepted = 0;
-        for m in moves {
+        for i in Self::order(&entries) {
+            let entry = &entries[i].1;
+            let Some(m) = &entry.found else {
+                continue;
+            };
             let MoveKind::EdgeRemoval(e) = m.kind else {
                 continue;
             };
-            if touched.contains(&edge_key(e)) || !self.try_apply(&m)? {
+            if touched.contains(&edge_key(e)) || !self.try_apply(entry, m, temperature, rng)? {
                 continue;
             }
-            touched.extend(moves::touched_edges(&m).map(edge_key));
+            touched.extend(moves::touched_edges(m).map(edge_key));
             accepted += 1;
         }
+        self.edges = entries;
         self.check()?;
         Ok(accepted)
     }
 
-    /// The 2→3 triangle flip pass; returns the number of accepted moves.
-    fn triangle_flips(&mut self) -> Result<usize> {
-        let candidates = self.mesh.sorted_triangles();
-        let moves = self.evaluate(&candidates, moves::evaluate_triangle_flip);
+    /// The 2→3 triangle flip pass at `temperature`; returns the number of accepted moves.
+    fn triangle_flips(&mut self, temperature: f64, rng: &mut Rng) -> Result<usize> {
+        let old = std::mem::take(&mut self.triangles);
+        let entries = self.refresh(old, self.mesh.triangle_keys(), 3, |mesh, ctx, k, deps| {
+            moves::evaluate_triangle_flip(mesh, ctx, hash::triangle_from_key(k), deps)
+        })?;
         let mut touched: FxSet<u128> = FxSet::default();
         let mut accepted = 0;
-        for m in moves {
+        for i in Self::order(&entries) {
+            let entry = &entries[i].1;
+            let Some(m) = &entry.found else {
+                continue;
+            };
             let MoveKind::TriangleFlip(f) = m.kind else {
                 continue;
             };
-            if touched.contains(&triangle_key(f)) || !self.try_apply(&m)? {
+            if touched.contains(&triangle_key(f)) || !self.try_apply(entry, m, temperature, rng)? {
                 continue;
             }
-            touched.extend(moves::touched_triangles(&m).map(triangle_key));
+            touched.extend(moves::touched_triangles(m).map(triangle_key));
             accepted += 1;
         }
+        self.triangles = entries;
         self.check()?;
         Ok(accepted)
     }
 
-    /// Applies `m` if it is still valid and passes the Metropolis test
-    /// (u < exp(−ΔE/T), ΔE with the neighbour prior re-evaluated now).
-    fn try_apply(&mut self, m: &Move) -> Result<bool> {
-        if !moves::still_valid(self.mesh, m) {
+    /// Whether the move of `entry` is still valid ([`moves::still_valid`], kept when
+    /// [`Annealer::validity_kept`]).
+    fn still_valid(&self, entry: &Entry, m: &Move) -> Result<bool> {
+        if !self.evaluation.keeps() || !self.validity_kept(entry) {
+            return Ok(moves::still_valid(&self.mesh, m));
+        }
+        if self.evaluation.verifies() && moves::still_valid(&self.mesh, m) != entry.valid {
+            return Err(Error::new(
+                ErrorKind::Algorithm,
+                format!("optimize: a kept validity is out of date: {entry:?}"),
+            ));
+        }
+        Ok(entry.valid)
+    }
+
+    /// Applies `m` (the move of `entry`) if it is still valid and passes the Metropolis
+    /// test (u < exp(−ΔE/T), ΔE with the neighbour prior re-evaluated now).
+    fn try_apply(
+        &mut self,
+        entry: &Entry,
+        m: &Move,
+        temperature: f64,
+        rng: &mut Rng,
+    ) -> Result<bool> {
+        if !self.still_valid(entry, m)? {
             return Ok(false);
         }
         let delta = m.delta_local
             + self.options.omega_adjacency
-                * moves::prior_delta(self.mesh, self.options, &m.removed_edges, &m.created_edges);
-        let u = self.rng.next_f64();
-        if u >= (-delta / self.temperature).exp() {
+                * moves::prior_delta(&self.mesh, self.options, &m.removed_edges, &m.created_edges);
+        let u = rng.next_f64();
+        if u >= (-delta / temperature).exp() {
             return Ok(false);
         }
-        for &(id, _) in &m.old {
+        self.clock += 1;
+        for &(id, t) in &m.old {
             self.mesh.remove_tet(id);
+            for v in t {
+                self.stamps[v as usize] = self.clock;
+            }
         }
         for &t in &m.new {
             self.mesh.add_tet(t).map_err(|e| {
@@ -486,6 +855,18 @@ impl Pass<'_> {
                     format!("optimize: move failed: {}", e.message),
                 )
             })?;
+            for v in t {
+                self.stamps[v as usize] = self.clock;
+            }
+        }
+        let ext = self.mesh.ext;
+        for key in self.mesh.take_flipped_edges() {
+            self.edge_flips.insert(key, self.clock);
+            for v in hash::edge_from_key(key) {
+                if v != ext {
+                    self.count_stamps[v as usize] = self.clock;
+                }
+            }
         }
         Ok(true)
     }

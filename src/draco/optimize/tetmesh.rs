@@ -54,6 +54,10 @@ pub(crate) struct TetMesh {
     triangle_tets: FxMap<u128, [u32; 2]>,
     edge_tets: FxMap<u64, u32>,
     neighbor_count: Vec<u32>,
+    /// Whether each vertex has an edge to the exterior.
+    epidermal: Vec<bool>,
+    /// The edges that appeared or disappeared since the last [`TetMesh::take_flipped_edges`].
+    flipped: Vec<u64>,
 }
 
 impl TetMesh {
@@ -78,6 +82,8 @@ impl TetMesh {
             triangle_tets: FxMap::default(),
             edge_tets: FxMap::default(),
             neighbor_count: vec![0; n + 1],
+            epidermal: vec![false; n + 1],
+            flipped: Vec::new(),
         };
         for &t in inner {
             let t = sorted4(t);
@@ -139,9 +145,14 @@ impl TetMesh {
         for e in edges(t) {
             let count = self.edge_tets.entry(edge_key(e)).or_insert(0);
             *count += 1;
-            if *count == 1 && e[1] != self.ext {
-                self.neighbor_count[e[0] as usize] += 1;
-                self.neighbor_count[e[1] as usize] += 1;
+            if *count == 1 {
+                self.flipped.push(edge_key(e));
+                if e[1] != self.ext {
+                    self.neighbor_count[e[0] as usize] += 1;
+                    self.neighbor_count[e[1] as usize] += 1;
+                } else {
+                    self.epidermal[e[0] as usize] = true;
+                }
             }
         }
         for v in t {
@@ -176,9 +187,12 @@ impl TetMesh {
             *count -= 1;
             if *count == 0 {
                 self.edge_tets.remove(&key);
+                self.flipped.push(key);
                 if e[1] != self.ext {
                     self.neighbor_count[e[0] as usize] -= 1;
                     self.neighbor_count[e[1] as usize] -= 1;
+                } else {
+                    self.epidermal[e[0] as usize] = false;
                 }
             }
         }
@@ -190,6 +204,12 @@ impl TetMesh {
                 .expect("vertex incidence");
             list.swap_remove(at);
         }
+    }
+
+    /// The keys ([`edge_key`]) of the edges that appeared or disappeared (possibly both)
+    /// since the last call, which empties the log.
+    pub fn take_flipped_edges(&mut self) -> Vec<u64> {
+        std::mem::take(&mut self.flipped)
     }
 
     /// The tetrahedron `id` (sorted vertices).
@@ -238,7 +258,7 @@ impl TetMesh {
 
     /// Whether `v` is an epidermal cell (adjacent to the exterior).
     pub fn is_epidermal(&self, v: u32) -> bool {
-        v != self.ext && self.has_edge(v, self.ext)
+        v != self.ext && self.epidermal[v as usize]
     }
 
     /// Number of cell neighbours of `v`, the exterior not counted.
@@ -285,24 +305,16 @@ impl TetMesh {
             .collect()
     }
 
-    /// Every edge, sorted.
-    pub fn sorted_edges(&self) -> Vec<[u32; 2]> {
-        let mut out: Vec<[u32; 2]> = self
-            .edge_tets
-            .keys()
-            .map(|&k| super::hash::edge_from_key(k))
-            .collect();
+    /// Every edge's [`edge_key`], sorted (the order of the sorted edges).
+    pub fn edge_keys(&self) -> Vec<u64> {
+        let mut out: Vec<u64> = self.edge_tets.keys().copied().collect();
         out.sort_unstable();
         out
     }
 
-    /// Every triangle, sorted.
-    pub fn sorted_triangles(&self) -> Vec<[u32; 3]> {
-        let mut out: Vec<[u32; 3]> = self
-            .triangle_tets
-            .keys()
-            .map(|&k| super::hash::triangle_from_key(k))
-            .collect();
+    /// Every triangle's [`triangle_key`], sorted (the order of the sorted triangles).
+    pub fn triangle_keys(&self) -> Vec<u128> {
+        let mut out: Vec<u128> = self.triangle_tets.keys().copied().collect();
         out.sort_unstable();
         out
     }
