@@ -84,8 +84,9 @@ pub struct RelaxScope {
     /// The corners inside those walls move too (to their image corner when they have one,
     /// else to the mean of their junction-line neighbours).
     pub corners_move: bool,
-    /// With `corners_move`: the corners go to the mean of their junction-line neighbours
-    /// even when they have an image corner. Where several image corners lie within a
+    /// With `corners_move`: the corners of the intersecting triangles' own walls go to the
+    /// mean of their junction-line neighbours even when they have an image corner (the
+    /// other moving corners still go to theirs). Where several image corners lie within a
     /// voxel or two of each other (five cells or more around a point, often on the image
     /// box) their positions can be out of the order the mesh's junction lines need, and
     /// pinning them there keeps the fold.
@@ -213,9 +214,30 @@ pub fn relaxation(
         .collect();
     touched.sort_unstable();
     touched.dedup();
-    // Corners with an image position go there and stay.
+    // Corners with an image position go there and stay (freed: except those of the
+    // intersecting triangles' own walls).
     let mut free = moving.clone();
-    let pinned = if scope.corners_free { &[][..] } else { corners };
+    let freed: Vec<(u32, Vec3)>;
+    let pinned = if scope.corners_free {
+        let tangled = tangled_walls(mesh, tolerated, 0);
+        let mut own: Vec<u32> = mesh
+            .triangles
+            .iter()
+            .zip(&mesh.triangle_cells)
+            .filter(|(_, p)| tangled.binary_search(&wall_key(**p)).is_ok())
+            .flat_map(|(t, _)| *t)
+            .collect();
+        own.sort_unstable();
+        own.dedup();
+        freed = corners
+            .iter()
+            .filter(|c| own.binary_search(&c.0).is_err())
+            .copied()
+            .collect();
+        &freed[..]
+    } else {
+        corners
+    };
     free.retain(|&v| match pinned.binary_search_by_key(&v, |c| c.0) {
         Ok(i) => {
             mesh.vertices[v as usize] = pinned[i].1;
