@@ -1,6 +1,6 @@
 //! The crate's one fast, deterministic hasher for integer keys: the packed label keys of
 //! the voxel pass, the packed edges, triangles and tetrahedra of the DRACO optimization
-//! (`draco::optimize::hash`). FxHash-style multiply-rotate over 64-bit words, with a final
+//! (`draco::optimize::hash`), the label-pair and -triple indices of `stem::image_target`. FxHash-style multiply-rotate over 64-bit words, with a final
 //! xor-shift and multiply so the low bits the hash table indexes with depend on every
 //! input bit. Map iteration order is never used for anything order-dependent.
 

@@ -66,13 +66,12 @@
 //! `&self` and can run from any number of threads; each query is a pure function of the
 //! index and its arguments.
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::{BitOr, BitXor};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
+use crate::analysis::hash::LabelMap;
 use crate::image::{LabelData, LabelVolume};
 
 /// How a target is derived from the samples near the nearest one.
@@ -1275,35 +1274,8 @@ fn all_equal<T: Label>(samples: &[T], value: T) -> bool {
         == T::default()
 }
 
-/// FxHash-style multiply-rotate hasher for the integer keys of the build.
-#[derive(Debug, Default, Clone, Copy)]
-struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
-    }
-
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-
-    fn write_u128(&mut self, v: u128) {
-        self.write_u64(v as u64);
-        self.write_u64((v >> 64) as u64);
-    }
-
-    fn finish(&self) -> u64 {
-        let s = self.0 ^ (self.0 >> 32);
-        s.wrapping_mul(0x51_7c_c1_b7_27_22_0a_95).rotate_left(26)
-    }
-}
-
-type KeyMap<K> = HashMap<K, usize, BuildHasherDefault<KeyHasher>>;
+/// The index maps of the build, with the crate's integer-key hasher.
+type KeyMap<K> = LabelMap<K, usize>;
 
 /// One group's samples in one slab: bins sorted by key, their sample counts, offsets.
 #[derive(Debug, Default)]
