@@ -206,27 +206,37 @@ fn mesh_json_reports_every_patch_cell_meshed() {
 
 #[test]
 fn mesh_refuses_crossing_walls_unless_allowed() {
-    // The 3D U-Net patch: DRACO-Star's reconstruction of this tiled crop is tangled
-    // (191 pairs) and STEM cannot untangle it.
+    // The 3D U-Net patch: DRACO-Star's reconstruction of this tiled crop is tangled (191
+    // pairs); STEM untangles it (the relaxation with freed corners). With the reference's
+    // dual placement (--no-untangle) the tangle is worse and STEM cannot undo it.
     let dir = temp_dir("mesh-crossings");
     let image = cli_common::data_dir().join("derived/sample_patch_label.inr.gz");
+    let image = image.to_str().unwrap();
     let out = dir.join("patch.ply");
-    let refused = run(&["mesh", image.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let out = out.to_str().unwrap();
+    let json = parse(&run_ok(&["mesh", image, "-o", out, "--json"]));
+    assert_eq!(json.get("crossing_triangle_pairs").num(), 0.0);
+    std::fs::remove_file(out).unwrap();
+    let refused = run(&["mesh", image, "-o", out, "--no-untangle"]);
     assert_eq!(refused.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(
         stderr.contains("intersecting triangle pairs") && stderr.contains("--allow-crossings"),
         "{stderr}"
     );
-    assert!(!out.exists(), "a refused mesh was written");
+    assert!(
+        !std::path::Path::new(out).exists(),
+        "a refused mesh was written"
+    );
     let json = parse(&run_ok(&[
         "mesh",
-        image.to_str().unwrap(),
+        image,
         "-o",
-        out.to_str().unwrap(),
+        out,
+        "--no-untangle",
         "--allow-crossings",
         "--json",
     ]));
     assert!(json.get("crossing_triangle_pairs").num() > 0.0);
-    assert!(out.exists());
+    assert!(std::path::Path::new(out).exists());
 }

@@ -21,6 +21,7 @@ use super::skeleton::{Skeleton, VertexKind};
 use crate::Result;
 use crate::geometry::vec::{Vec3, add, dot, scale, sub, triangle_cross};
 use crate::mesh::intersections::crossings_involving;
+use crate::mesh::properties::signed_cell_volume;
 use crate::mesh::{TissueMesh, Topology};
 use crate::progress::Progress;
 
@@ -84,34 +85,47 @@ pub struct RelaxScope {
     /// The corners inside those walls move too (to their image corner when they have one,
     /// else to the mean of their junction-line neighbours).
     pub corners_move: bool,
-    /// With `corners_move`: the corners of the intersecting triangles' own walls go to the
-    /// mean of their junction-line neighbours even when they have an image corner (the
-    /// other moving corners still go to theirs). Where several image corners lie within a
-    /// voxel or two of each other (five cells or more around a point, often on the image
-    /// box) their positions can be out of the order the mesh's junction lines need, and
-    /// pinning them there keeps the fold.
-    pub corners_free: bool,
+    /// With `corners_move`: which corners go to the mean of their junction-line
+    /// neighbours even when they have an image corner (the others go to theirs). Where
+    /// several image corners lie within a voxel or two of each other (five cells or more
+    /// around a point, often on the image box) their positions can be out of the order the
+    /// mesh's junction lines need, and pinning them there keeps the fold.
+    pub corners_free: FreedCorners,
     /// The vertices those walls share with other walls move too (the other walls then
     /// deform around them); otherwise only the vertices all of whose triangles belong to
     /// those walls move, and nothing outside them changes shape.
     pub open: bool,
 }
 
+/// The corners a relaxation frees from their image corners ([`RelaxScope::corners_free`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FreedCorners {
+    /// None: every moving corner with an image corner is put there.
+    None,
+    /// The corners of the intersecting triangles' own walls.
+    Tangled,
+    /// Every moving corner.
+    All,
+}
+
 impl RelaxScope {
     /// Every scope up to `levels` levels whose corners stay at their image corners,
     /// narrowest first.
     pub fn all(levels: usize) -> Vec<RelaxScope> {
-        Self::scopes(levels, &[(false, false), (true, false)])
+        Self::scopes(
+            levels,
+            &[(false, FreedCorners::None), (true, FreedCorners::None)],
+        )
     }
 
-    /// Every scope up to `levels` levels whose corners move freely
-    /// ([`RelaxScope::corners_free`]), narrowest first: the fallback when no scope of
+    /// Every scope up to `levels` levels that frees the corners `which`
+    /// ([`RelaxScope::corners_free`]), narrowest first: the fallbacks when no scope of
     /// [`RelaxScope::all`] removes a pair.
-    pub fn corners_free(levels: usize) -> Vec<RelaxScope> {
-        Self::scopes(levels, &[(true, true)])
+    pub fn corners_free(levels: usize, which: FreedCorners) -> Vec<RelaxScope> {
+        Self::scopes(levels, &[(true, which)])
     }
 
-    fn scopes(levels: usize, corner_modes: &[(bool, bool)]) -> Vec<RelaxScope> {
+    fn scopes(levels: usize, corner_modes: &[(bool, FreedCorners)]) -> Vec<RelaxScope> {
         let mut out = Vec::new();
         for level in 0..levels {
             for open in [false, true] {
@@ -218,25 +232,27 @@ pub fn relaxation(
     // intersecting triangles' own walls).
     let mut free = moving.clone();
     let freed: Vec<(u32, Vec3)>;
-    let pinned = if scope.corners_free {
-        let tangled = tangled_walls(mesh, tolerated, 0);
-        let mut own: Vec<u32> = mesh
-            .triangles
-            .iter()
-            .zip(&mesh.triangle_cells)
-            .filter(|(_, p)| tangled.binary_search(&wall_key(**p)).is_ok())
-            .flat_map(|(t, _)| *t)
-            .collect();
-        own.sort_unstable();
-        own.dedup();
-        freed = corners
-            .iter()
-            .filter(|c| own.binary_search(&c.0).is_err())
-            .copied()
-            .collect();
-        &freed[..]
-    } else {
-        corners
+    let pinned = match scope.corners_free {
+        FreedCorners::None => corners,
+        FreedCorners::All => &[][..],
+        FreedCorners::Tangled => {
+            let tangled = tangled_walls(mesh, tolerated, 0);
+            let mut own: Vec<u32> = mesh
+                .triangles
+                .iter()
+                .zip(&mesh.triangle_cells)
+                .filter(|(_, p)| tangled.binary_search(&wall_key(**p)).is_ok())
+                .flat_map(|(t, _)| *t)
+                .collect();
+            own.sort_unstable();
+            own.dedup();
+            freed = corners
+                .iter()
+                .filter(|c| own.binary_search(&c.0).is_err())
+                .copied()
+                .collect();
+            &freed[..]
+        }
     };
     free.retain(|&v| match pinned.binary_search_by_key(&v, |c| c.0) {
         Ok(i) => {
@@ -268,7 +284,7 @@ pub fn relaxation(
             mesh.vertices[v as usize] = x;
         }
     }
-    let result = (!flattened(mesh, &touched)).then(|| {
+    let result = (!flattened(mesh, &touched) && !inverted(mesh, topo, &touched)).then(|| {
         let mut pairs: Vec<[u32; 2]> = tolerated
             .iter()
             .filter(|p| p.iter().all(|t| touched.binary_search(t).is_err()))
@@ -295,8 +311,11 @@ pub fn relaxation(
 /// tries every scope of [`RelaxScope::all`] below `levels` levels and keeps the candidate
 /// that leaves the fewest pairs (the first of equals), if it leaves fewer than `tolerated`
 /// (the current pairs, sorted, updated); when none does and `free_corners`, the scopes of
-/// [`RelaxScope::corners_free`] are tried the same way. Returns the number of pairs
-/// removed.
+/// [`RelaxScope::corners_free`] are tried the same way: those freeing the corners of the
+/// tangled walls first, those freeing every moving corner when they remove nothing; if
+/// pairs are left, again from the start with both compared in each round (the tangled
+/// walls' first on a tie), and the better of the two runs is kept. A candidate that turns
+/// a cell inside out is not kept. Returns the number of pairs removed.
 pub fn relax_tangled_walls(
     mesh: &mut TissueMesh,
     links: &Connectivity,
@@ -310,36 +329,102 @@ pub fn relax_tangled_walls(
     if start == 0 {
         return 0;
     }
-    loop {
-        let best_of = |mesh: &mut TissueMesh, scopes: Vec<RelaxScope>, pairs: &[[u32; 2]]| {
-            let mut best: Option<Relaxation> = None;
-            for scope in scopes {
-                let Some(r) = relaxation(mesh, links, pairs, corners, scope, iterations) else {
-                    continue;
-                };
-                if r.pairs.len() < best.as_ref().map_or(pairs.len(), |b| b.pairs.len()) {
-                    best = Some(r);
-                }
-            }
-            best
+    let relax =
+        |mesh: &mut TissueMesh, tolerated: &mut Vec<[u32; 2]>, fallbacks: &[&[FreedCorners]]| {
+            relax_rounds(
+                mesh, links, tolerated, corners, levels, iterations, fallbacks,
+            )
         };
-        let pinned = best_of(mesh, RelaxScope::all(levels), tolerated);
-        let Some(best) = pinned.or_else(|| {
-            free_corners
-                .then(|| best_of(mesh, RelaxScope::corners_free(levels), tolerated))
-                .flatten()
-        }) else {
+    if !free_corners {
+        relax(mesh, tolerated, &[]);
+        return start - tolerated.len();
+    }
+    // The tangled walls' corners freed first, every corner when that is stuck; when pairs
+    // are left, again from the start with both freeings compared in every round (the
+    // first path's rounds can end in a fold the second would not have made).
+    let (initial, initial_pairs) = (mesh.vertices.clone(), tolerated.clone());
+    use FreedCorners::{All, Tangled};
+    relax(mesh, tolerated, &[&[Tangled], &[All]]);
+    if !tolerated.is_empty() {
+        let (first, first_pairs) = (
+            std::mem::replace(&mut mesh.vertices, initial),
+            tolerated.clone(),
+        );
+        *tolerated = initial_pairs;
+        relax(mesh, tolerated, &[&[Tangled, All]]);
+        if tolerated.len() >= first_pairs.len() {
+            mesh.vertices = first;
+            *tolerated = first_pairs;
+        }
+    }
+    start - tolerated.len()
+}
+
+/// The rounds of [`relax_tangled_walls`]: each keeps the best relaxation of the pinned
+/// scopes, or, when none removes a pair, of the first of `fallbacks` (sets of freed-corner
+/// scopes, in order) that does.
+fn relax_rounds(
+    mesh: &mut TissueMesh,
+    links: &Connectivity,
+    tolerated: &mut Vec<[u32; 2]>,
+    corners: &[(u32, Vec3)],
+    levels: usize,
+    iterations: usize,
+    fallbacks: &[&[FreedCorners]],
+) {
+    let best_of = |mesh: &mut TissueMesh, scopes: Vec<RelaxScope>, pairs: &[[u32; 2]]| {
+        let mut best: Option<Relaxation> = None;
+        for scope in scopes {
+            let Some(r) = relaxation(mesh, links, pairs, corners, scope, iterations) else {
+                continue;
+            };
+            if r.pairs.len() < best.as_ref().map_or(pairs.len(), |b| b.pairs.len()) {
+                best = Some(r);
+            }
+        }
+        best
+    };
+    while !tolerated.is_empty() {
+        let mut best = best_of(mesh, RelaxScope::all(levels), tolerated);
+        for modes in fallbacks {
+            if best.is_some() {
+                break;
+            }
+            let scopes = modes
+                .iter()
+                .flat_map(|&which| RelaxScope::corners_free(levels, which))
+                .collect();
+            best = best_of(mesh, scopes, tolerated);
+        }
+        let Some(best) = best else {
             break;
         };
         for (v, x) in best.moves {
             mesh.vertices[v as usize] = x;
         }
         *tolerated = best.pairs;
-        if tolerated.is_empty() {
-            break;
-        }
     }
-    start - tolerated.len()
+}
+
+/// Whether a cell (not the exterior) with a triangle in `triangles` encloses no positive
+/// volume: a relaxation that frees a small cell's corners can turn it inside out without
+/// any intersecting pair.
+fn inverted(mesh: &TissueMesh, topo: &Topology, triangles: &[u32]) -> bool {
+    let mut cells: Vec<u32> = triangles
+        .iter()
+        .flat_map(|&t| topo.triangle_cell_indices[t as usize])
+        .filter(|&c| {
+            topo.cell_labels
+                .get(c as usize)
+                .is_some_and(|&l| l != mesh.exterior)
+        })
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells.iter().any(|&c| {
+        let label = topo.cell_labels[c as usize];
+        signed_cell_volume(mesh, label, topo.cell_triangles.row(c as usize)) <= 0.0
+    })
 }
 
 /// Whether one of `triangles` has (numerically) no area.
