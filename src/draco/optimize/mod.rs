@@ -515,6 +515,8 @@ struct Annealer<'a> {
     count_stamps: Vec<u64>,
     /// The clock after the last move that made each edge (by key) appear or disappear.
     edge_flips: FxMap<u64, u64>,
+    /// The clock after the last move that added or removed a tetrahedron of each edge.
+    edge_touches: FxMap<u64, u64>,
     edges: Vec<(u64, Entry)>,
     triangles: Vec<(u128, Entry)>,
 }
@@ -561,6 +563,7 @@ impl<'a> Annealer<'a> {
             count_stamps: stamps.clone(),
             stamps,
             edge_flips: FxMap::default(),
+            edge_touches: FxMap::default(),
             edges: Vec::new(),
             triangles: Vec::new(),
         }
@@ -618,15 +621,27 @@ impl<'a> Annealer<'a> {
         true
     }
 
-    /// Whether fewer than two vertices of `entry` (the exterior included) had a
-    /// tetrahedron changed since its validity test, so that its move's validity holds.
+    /// Whether the validity of the move of `entry` still holds: no edge between two of its
+    /// vertices (the exterior included) had a tetrahedron added or removed since its test
+    /// (every simplex the test reads has two or more of its vertices, and a change of the
+    /// tetrahedra containing it touches each of its edges and stamps its vertices).
     fn validity_kept(&self, entry: &Entry) -> bool {
-        entry
-            .deps
-            .iter()
-            .filter(|&&v| self.stamps[v as usize] > entry.valid_time)
-            .count()
-            < 2
+        let time = entry.valid_time;
+        let changed = |v: &&u32| self.stamps[**v as usize] > time;
+        let mut dirty = entry.deps.iter().filter(changed);
+        let Some(_) = dirty.next() else {
+            return true;
+        };
+        if dirty.next().is_none() {
+            return true;
+        }
+        let dirty: Vec<u32> = entry.deps.iter().filter(changed).copied().collect();
+        dirty.iter().enumerate().all(|(i, &a)| {
+            dirty[i + 1..].iter().all(|&b| {
+                let key = edge_key(tetmesh::sort2(a, b));
+                self.edge_touches.get(&key).is_none_or(|&t| t <= time)
+            })
+        })
     }
 
     /// The entries of `keys` (sorted; candidates with `own` vertices): those of `old`
@@ -834,9 +849,34 @@ impl<'a> Annealer<'a> {
         if !self.still_valid(entry, m)? {
             return Ok(false);
         }
-        let delta = m.delta_local
-            + self.options.omega_adjacency
-                * moves::prior_delta(&self.mesh, self.options, &m.removed_edges, &m.created_edges);
+        // The neighbour prior now: that of the evaluation while the counts and status of
+        // the ends of the move's edges are unchanged (the same sum, so the same bits).
+        let ext = self.mesh.ext;
+        let counts_kept = self.evaluation.keeps()
+            && m.removed_edges
+                .iter()
+                .chain(&m.created_edges)
+                .flatten()
+                .all(|&v| v == ext || self.count_stamps[v as usize] <= entry.time);
+        let delta = if counts_kept && !self.evaluation.verifies() {
+            m.delta_energy
+        } else {
+            let delta = m.delta_local
+                + self.options.omega_adjacency
+                    * moves::prior_delta(
+                        &self.mesh,
+                        self.options,
+                        &m.removed_edges,
+                        &m.created_edges,
+                    );
+            if counts_kept && delta.to_bits() != m.delta_energy.to_bits() {
+                return Err(Error::new(
+                    ErrorKind::Algorithm,
+                    format!("optimize: a kept ΔE is out of date: {m:?}, now {delta}"),
+                ));
+            }
+            delta
+        };
         let u = rng.next_f64();
         if u >= (-delta / temperature).exp() {
             return Ok(false);
@@ -846,6 +886,9 @@ impl<'a> Annealer<'a> {
             self.mesh.remove_tet(id);
             for v in t {
                 self.stamps[v as usize] = self.clock;
+            }
+            for e in tetmesh::edges(t) {
+                self.edge_touches.insert(edge_key(e), self.clock);
             }
         }
         for &t in &m.new {
@@ -858,8 +901,10 @@ impl<'a> Annealer<'a> {
             for v in t {
                 self.stamps[v as usize] = self.clock;
             }
+            for e in tetmesh::edges(t) {
+                self.edge_touches.insert(edge_key(e), self.clock);
+            }
         }
-        let ext = self.mesh.ext;
         for key in self.mesh.take_flipped_edges() {
             self.edge_flips.insert(key, self.clock);
             for v in hash::edge_from_key(key) {
