@@ -764,7 +764,8 @@ impl<'a> Annealer<'a> {
             .enumerate()
             .filter_map(|(i, (_, e))| e.found.as_ref().map(|m| (m.delta_energy, i)))
             .collect();
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        // Unique keys: the same order at any thread count.
+        order.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         order.into_iter().map(|(_, i)| i).collect()
     }
 

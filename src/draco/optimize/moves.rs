@@ -621,22 +621,23 @@ pub(crate) fn still_valid(mesh: &TetMesh, m: &Move) -> bool {
             }
         }
     }
-    let mut change: Vec<([u32; 2], i64)> = Vec::with_capacity(32);
-    let mut note = |e: [u32; 2], d: i64| {
-        if let Some(c) = change.iter_mut().find(|c| c.0 == e) {
+    // The change of each edge's tetrahedron count, by edge key.
+    let mut change: Vec<(u64, i64)> = Vec::with_capacity(32);
+    let mut note = |key: u64, d: i64| {
+        if let Some(c) = change.iter_mut().find(|c| c.0 == key) {
             c.1 += d;
         } else {
-            change.push((e, d));
+            change.push((key, d));
         }
     };
     for (_, t) in &m.old {
-        edges(*t).into_iter().for_each(|e| note(e, -1));
+        edges(*t).into_iter().for_each(|e| note(edge_key(e), -1));
     }
     for t in &m.new {
-        edges(*t).into_iter().for_each(|e| note(e, 1));
+        edges(*t).into_iter().for_each(|e| note(edge_key(e), 1));
     }
-    change.iter().all(|&(e, d)| {
-        let after = i64::from(mesh.edge_tet_count(e[0], e[1])) + d;
+    change.iter().all(|&(key, d)| {
+        let after = i64::from(mesh.edge_tet_count_by_key(key)) + d;
         after == 0 || after >= 3
     }) && inner_geometry_ok(mesh, m)
 }

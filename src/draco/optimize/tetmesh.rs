@@ -7,6 +7,7 @@
 use super::hash::{FxMap, edge_key, triangle_key};
 use crate::geometry::vec::{Vec3, add, normalize, scale, sub, triangle_cross};
 use crate::{Error, ErrorKind, Result};
+use rayon::slice::ParallelSliceMut;
 
 /// No tetrahedron in a triangle slot.
 const NO_TET: u32 = u32::MAX;
@@ -224,10 +225,12 @@ impl TetMesh {
 
     /// Number of tetrahedra on edge (a, b) (0 when the edge does not exist).
     pub fn edge_tet_count(&self, a: u32, b: u32) -> u32 {
-        self.edge_tets
-            .get(&edge_key(sort2(a, b)))
-            .copied()
-            .unwrap_or(0)
+        self.edge_tet_count_by_key(edge_key(sort2(a, b)))
+    }
+
+    /// Number of tetrahedra on the edge of [`edge_key`] `key` (0 when it does not exist).
+    pub fn edge_tet_count_by_key(&self, key: u64) -> u32 {
+        self.edge_tets.get(&key).copied().unwrap_or(0)
     }
 
     /// Ids of the tetrahedra on a sorted triangle (none, one or two).
@@ -308,14 +311,14 @@ impl TetMesh {
     /// Every edge's [`edge_key`], sorted (the order of the sorted edges).
     pub fn edge_keys(&self) -> Vec<u64> {
         let mut out: Vec<u64> = self.edge_tets.keys().copied().collect();
-        out.sort_unstable();
+        out.par_sort_unstable();
         out
     }
 
     /// Every triangle's [`triangle_key`], sorted (the order of the sorted triangles).
     pub fn triangle_keys(&self) -> Vec<u128> {
         let mut out: Vec<u128> = self.triangle_tets.keys().copied().collect();
-        out.sort_unstable();
+        out.par_sort_unstable();
         out
     }
 
