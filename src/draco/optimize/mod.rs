@@ -7,10 +7,17 @@
 //! reference — edges that are not image adjacencies minus edges that are, the pairs the
 //! cell 2-adjacency and the wall recall compare), and finally opened again and cleaned.
 //!
-//! Determinism: candidate energies are computed in parallel but collected in the order
-//! of the sorted candidates; the acceptance loop and its random draws (one
-//! [`Rng`](crate::rng::Rng) seeded by [`OptimizeOptions::seed`]) are sequential, so the
-//! result depends only on the input and the seed, not on the thread count.
+//! Each pass evaluates every candidate edge or triangle, sorts the moves by ΔE (ties in
+//! candidate order) and tries them in turn. A candidate's evaluation, and its move's
+//! validity, are kept from pass to pass while what they read is unchanged (see
+//! `Annealer`): they are then bit for bit what a fresh evaluation gives, so the result is
+//! that of evaluating everything at every pass.
+//!
+//! Determinism: candidate energies and validity tests are computed in parallel but
+//! collected in the order of the sorted candidates (sorts of unique keys); the acceptance
+//! loop and its random draws (one [`Rng`](crate::rng::Rng) seeded by
+//! [`OptimizeOptions::seed`]) are sequential, so the result depends only on the input and
+//! the seed, not on the thread count.
 
 pub mod clean;
 mod hash;
