@@ -8,7 +8,10 @@
 //!   at the mean of their neighbours, iterated to convergence with the rest of the mesh
 //!   fixed. A wall whose boundary is a plane convex polygon is then embedded (Tutte's
 //!   theorem), and the walls of a cell become the spanning surfaces of its junction
-//!   skeleton, which the folds of a tangle do not survive.
+//!   skeleton, which the folds of a tangle do not survive. The corners go to their image
+//!   corners, unless no relaxation removes a pair that way: then the tangled walls'
+//!   corners, and if need be every moving corner, are freed (a fold pinned by image
+//!   corners lying out of order, where five cells meet); no cell may turn inside out.
 //! - [`untangle`]: vertex by vertex towards the mean of their neighbours and their image
 //!   target, a few steps at a time, the moves guarded outside the tangled region.
 
