@@ -28,20 +28,29 @@ fn quality(tissue: &Tissue, mesh: &TissueMesh) -> Quality {
     compute_with_reference(mesh, &tissue.volume, reference, &QualityOptions::default()).unwrap()
 }
 
+/// The DRACO-Star mesh of `tissue` (default options).
+fn draco_star(tissue: &Tissue) -> TissueMesh {
+    reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none())
+        .unwrap()
+        .mesh
+}
+
+/// The image STEM attaches `tissue`'s meshes to.
+fn stem_image(tissue: &Tissue) -> StemImage<'_> {
+    StemImage {
+        volume: &tissue.volume,
+        corners: &tissue.adjacency.corners,
+    }
+}
+
 /// DRACO-Star then STEM on `relative`; returns the crossing pairs before and after.
 fn draco_stem(relative: &str) -> (usize, usize) {
     let tissue = Tissue::load(&data_dir().join(relative));
-    let draco = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none())
-        .unwrap()
-        .mesh;
-    let image = StemImage {
-        volume: &tissue.volume,
-        corners: &tissue.adjacency.corners,
-    };
+    let draco = draco_star(&tissue);
     let mut stages = 0;
     let (stem, report) = enhance_observed(
         &draco,
-        Some(image),
+        Some(stem_image(&tissue)),
         &StemOptions::default(),
         &Progress::none(),
         &mut |_, m: &TissueMesh| {
@@ -122,13 +131,7 @@ fn stem_on_p194_t2_is_embedded_at_a_coarser_edge_length() {
     let tissue = Tissue::load(
         &data_dir().join("vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz"),
     );
-    let draco = reconstruct(tissue.input(), &DracoOptions::default(), &Progress::none())
-        .unwrap()
-        .mesh;
-    let image = StemImage {
-        volume: &tissue.volume,
-        corners: &tissue.adjacency.corners,
-    };
+    let draco = draco_star(&tissue);
     let options = StemOptions {
         edge_length: Some(2.2),
         require_embedded: false,
@@ -136,7 +139,7 @@ fn stem_on_p194_t2_is_embedded_at_a_coarser_edge_length() {
     };
     let (stem, report) = enhance_observed(
         &draco,
-        Some(image),
+        Some(stem_image(&tissue)),
         &options,
         &Progress::none(),
         &mut |_, m: &TissueMesh| assert_mesh_valid(m),

@@ -25,6 +25,7 @@ use crate::Result;
 use crate::geometry::vec::{Vec3, add, dot, scale, sub, triangle_cross};
 use crate::mesh::intersections::crossings_involving;
 use crate::mesh::properties::signed_cell_volume;
+use crate::mesh::topology::EXTERIOR_INDEX;
 use crate::mesh::{TissueMesh, Topology};
 use crate::progress::Progress;
 
@@ -239,16 +240,15 @@ pub fn relaxation(
         FreedCorners::None => corners,
         FreedCorners::All => &[][..],
         FreedCorners::Tangled => {
+            // The vertices of the intersecting triangles' own walls (sorted).
+            let own_walls = RelaxScope {
+                level: 0,
+                corners_move: true,
+                corners_free: FreedCorners::All,
+                open: true,
+            };
             let tangled = tangled_walls(mesh, tolerated, 0);
-            let mut own: Vec<u32> = mesh
-                .triangles
-                .iter()
-                .zip(&mesh.triangle_cells)
-                .filter(|(_, p)| tangled.binary_search(&wall_key(**p)).is_ok())
-                .flat_map(|(t, _)| *t)
-                .collect();
-            own.sort_unstable();
-            own.dedup();
+            let own = relaxed_vertices(mesh, topo, skeleton, &tangled, own_walls);
             freed = corners
                 .iter()
                 .filter(|c| own.binary_search(&c.0).is_err())
@@ -416,11 +416,7 @@ fn inverted(mesh: &TissueMesh, topo: &Topology, triangles: &[u32]) -> bool {
     let mut cells: Vec<u32> = triangles
         .iter()
         .flat_map(|&t| topo.triangle_cell_indices[t as usize])
-        .filter(|&c| {
-            topo.cell_labels
-                .get(c as usize)
-                .is_some_and(|&l| l != mesh.exterior)
-        })
+        .filter(|&c| c != EXTERIOR_INDEX)
         .collect();
     cells.sort_unstable();
     cells.dedup();
