@@ -108,10 +108,11 @@ fn p194_t2_draco_beats_voronoi() {
         0.68,
         // Before the attachment of left-out cells: 965; cell 311 has no corner.
         973,
-        // Cell 2-adjacency 0.94, wall recall 0.987 (before the pair term: 0.927, 0.980).
+        // Cell 2-adjacency 0.9457, wall recall 0.9890 (cells placed inside their voxels:
+        // before, 0.9445 and 0.9871; before the pair term: 0.927, 0.980).
         &Adjacency {
-            two: 0.935,
-            recall: 0.985,
+            two: 0.9455,
+            recall: 0.9885,
         },
     );
 }

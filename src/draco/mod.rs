@@ -7,6 +7,7 @@ pub mod closed;
 pub mod dual;
 pub mod mask;
 pub mod pipeline;
+pub mod position;
 pub mod sheet;
 pub mod triangulate;
 
@@ -14,7 +15,8 @@ pub mod triangulate;
 pub const EXTERIOR_VERTEX: u32 = u32::MAX;
 
 /// A simplicial adjacency complex of the cells: vertex `v` is the cell `labels[v]` at
-/// `positions[v]` (its image barycenter, µm). Tetrahedra hold sorted vertex indices and are
+/// `positions[v]` (its image barycenter, µm, or for a connected cell whose barycenter lies
+/// in another label its voxel nearest to it: [`position`]). Tetrahedra hold sorted vertex indices and are
 /// inner tetrahedra only: the exterior is added as [`EXTERIOR_VERTEX`] by the steps that
 /// need it and removed afterwards.
 #[derive(Debug, Clone, Default, PartialEq)]

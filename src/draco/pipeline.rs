@@ -14,6 +14,9 @@
 //! [`layered_complex`], [`dual_mesh`], [`sheet_step`], [`sheet_mesh`]) so that callers (the
 //! C API) can run them one by one; [`reconstruct`] chains them.
 //!
+//! The cells are placed at their barycenters, except a connected cell whose barycenter
+//! lies in another label, placed at its voxel nearest to it ([`cells_placed_inside`]).
+//!
 //! The reference shrinks z by 0.7 before the Delaunay step ("extension"), so its complex is
 //! not Delaunay in µm; here the factor is [`DracoOptions::delaunay_z_scale`], default 1
 //! (plain Delaunay in µm); positions always stay in µm.
@@ -26,6 +29,7 @@ use super::carve::{CarveOptions, CarveReport, carve, clean_boundary, no_tetrahed
 use super::dual::{DualComplex, DualOptions, dualize};
 use super::layers::{LayerOptions, layered_tetrahedra_complex_from};
 use super::optimize::{OptimizeOptions, OptimizeReport, PairTargets, optimize_with_targets};
+use super::position::cells_placed_inside;
 use super::sheet::{
     SheetComplex, SheetGrowth, SheetOptimizeReport, SheetReport, attach_cells, dualize_sheet,
     grow_sheet, is_sheet, optimize_sheet,
@@ -295,9 +299,10 @@ pub fn attach_cells_of(
     accept: &dyn Fn(u32, [u32; 3]) -> bool,
 ) -> Result<(AdjacencyComplex, usize)> {
     let anchors = anchor_corners(input);
+    let cells = cells_placed_inside(input.volume, cells);
     let (attached, report) = attach_missing_cells(
         complex,
-        cells,
+        &cells,
         input.walls,
         &anchors,
         input.volume.background(),
@@ -317,18 +322,25 @@ pub fn anchor_corners(input: DracoInput) -> Vec<Corner> {
     anchors
 }
 
-/// The carved Delaunay complex of the cell barycenters (the Voronoi-Star complex and the
-/// starting point of DRACO): [`delaunay_complex`] then [`carve_step`].
+/// The carved Delaunay complex of the cells (the Voronoi-Star complex and the starting
+/// point of DRACO): [`placed_delaunay`] then [`carve_step`].
 pub fn carved_delaunay(
     input: DracoInput,
     options: &DracoOptions,
 ) -> Result<(AdjacencyComplex, CarveReport)> {
-    let delaunay = delaunay_complex(
-        input.cells,
+    let delaunay = placed_delaunay(input, options)?;
+    carve_step(&delaunay, input, options)
+}
+
+/// [`delaunay_complex`] of the cells of `input` at their positions in the complex
+/// ([`cells_placed_inside`]: the barycenters, or for a connected cell whose barycenter lies
+/// in another label its voxel nearest to it).
+pub fn placed_delaunay(input: DracoInput, options: &DracoOptions) -> Result<AdjacencyComplex> {
+    delaunay_complex(
+        &cells_placed_inside(input.volume, input.cells),
         input.volume.background(),
         options.delaunay_z_scale,
-    )?;
-    carve_step(&delaunay, input, options)
+    )
 }
 
 /// DRACO: optimizes `complex` against the image corners of `input` (seed
@@ -496,13 +508,7 @@ fn complex_steps(
         return Ok((complex, CarveReport::default(), None, Some(clean)));
     }
     progress.report("delaunay", 0.0)?;
-    let delaunay = timed(&mut timings.delaunay, || {
-        delaunay_complex(
-            input.cells,
-            input.volume.background(),
-            options.delaunay_z_scale,
-        )
-    })?;
+    let delaunay = timed(&mut timings.delaunay, || placed_delaunay(input, options))?;
     progress.report("carve", 0.0)?;
     let (carved, carve_report) =
         timed(&mut timings.carve, || carve_step(&delaunay, input, options))?;
