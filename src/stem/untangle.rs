@@ -12,6 +12,8 @@
 //!   corners, unless no relaxation removes a pair that way: then the tangled walls'
 //!   corners, and if need be every moving corner, are freed (a fold pinned by image
 //!   corners lying out of order, where five cells meet); no cell may turn inside out.
+//!   The Jacobi iterations stop once converged ([`RELAX_TOLERANCE`]); the scopes of a round
+//!   are relaxed in parallel, each on its own copy of the mesh, and compared in order.
 //! - [`untangle`]: vertex by vertex towards the mean of their neighbours and their image
 //!   target, a few steps at a time, the moves guarded outside the tangled region.
 
@@ -22,7 +24,7 @@ use super::forces::AttachTargets;
 use super::guard::{apply_moves, apply_moves_within};
 use super::skeleton::{Skeleton, VertexKind};
 use crate::Result;
-use crate::geometry::vec::{Vec3, add, dot, scale, sub, triangle_cross};
+use crate::geometry::vec::{Vec3, add, distance, dot, scale, sub, triangle_cross};
 use crate::mesh::intersections::crossings_involving;
 use crate::mesh::properties::signed_cell_volume;
 use crate::mesh::topology::EXTERIOR_INDEX;
@@ -44,9 +46,15 @@ pub struct UntangleReport {
     pub seconds: f64,
 }
 
-/// Jacobi iterations of the harmonic relaxation (the tangled walls of a fine mesh are a
-/// few tens of edges across: enough for the residual to fall below a hundredth of an edge).
+/// Most Jacobi iterations of the harmonic relaxation (the tangled walls of a fine mesh are
+/// a few tens of edges across: enough for the residual to fall below a hundredth of an
+/// edge).
 pub const RELAX_ITERATIONS: usize = 400;
+
+/// The relaxation stops early once no vertex moved more than this (µm) in an iteration:
+/// converged to rounding (the walls of a tangle converge in 100–200 iterations), so the
+/// result is that of all [`RELAX_ITERATIONS`] up to a few 1e-9 µm.
+pub const RELAX_TOLERANCE: f64 = 1e-9;
 
 /// A wall's key: its two cell labels, ascending.
 pub(crate) fn wall_key([a, b]: [u32; 2]) -> [u32; 2] {
@@ -183,6 +191,8 @@ pub struct Relaxation {
     pub moves: Vec<(u32, Vec3)>,
     /// The intersecting pairs after the moves, sorted.
     pub pairs: Vec<[u32; 2]>,
+    /// Jacobi iterations run (fewer than asked when it converged first).
+    pub iterations: usize,
 }
 
 /// The connectivity a relaxation needs: the mesh's topology and skeleton (they do not
@@ -264,7 +274,9 @@ pub fn relaxation(
         }
         Err(_) => true,
     });
+    let mut iterations_run = 0;
     for _ in 0..iterations {
+        iterations_run += 1;
         // Jacobi: every vertex from the previous positions, so in parallel and the same
         // at any thread count.
         let next: Vec<Vec3> = free
@@ -283,8 +295,14 @@ pub fn relaxation(
                 scale(sum, 1.0 / nbrs.len().max(1) as f64)
             })
             .collect();
+        let mut largest_step: f64 = 0.0;
         for (&v, x) in free.iter().zip(next) {
-            mesh.vertices[v as usize] = x;
+            let x0 = &mut mesh.vertices[v as usize];
+            largest_step = largest_step.max(distance(*x0, x));
+            *x0 = x;
+        }
+        if largest_step <= RELAX_TOLERANCE {
+            break;
         }
     }
     let result = (!flattened(mesh, &touched) && !inverted(mesh, topo, &touched)).then(|| {
@@ -302,6 +320,7 @@ pub fn relaxation(
                 .map(|&v| (v, mesh.vertices[v as usize]))
                 .collect(),
             pairs,
+            iterations: iterations_run,
         }
     });
     for (&v, x) in moving.iter().zip(before) {
@@ -375,12 +394,18 @@ fn relax_rounds(
     iterations: usize,
     fallbacks: &[&[FreedCorners]],
 ) {
-    let best_of = |mesh: &mut TissueMesh, scopes: Vec<RelaxScope>, pairs: &[[u32; 2]]| {
+    // The scopes are relaxed in parallel, each on its own copy of the mesh, and compared in
+    // scope order: the same choice at any thread count.
+    let best_of = |mesh: &TissueMesh, scopes: Vec<RelaxScope>, pairs: &[[u32; 2]]| {
+        let candidates: Vec<Option<Relaxation>> = scopes
+            .into_par_iter()
+            .map(|scope| {
+                let mut copy = mesh.clone();
+                relaxation(&mut copy, links, pairs, corners, scope, iterations)
+            })
+            .collect();
         let mut best: Option<Relaxation> = None;
-        for scope in scopes {
-            let Some(r) = relaxation(mesh, links, pairs, corners, scope, iterations) else {
-                continue;
-            };
+        for r in candidates.into_iter().flatten() {
             if r.pairs.len() < best.as_ref().map_or(pairs.len(), |b| b.pairs.len()) {
                 best = Some(r);
             }
@@ -557,4 +582,66 @@ pub fn untangle(
     report.crossings_after = tolerated.len();
     report.seconds = start.elapsed().as_secs_f64();
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::test_meshes::two_cubes;
+    use crate::stem::split::split_triangles;
+
+    /// The shared wall x = 1 of two cubes, split twice: interior vertices of its own.
+    fn cubes_with_bent_wall() -> (TissueMesh, u32) {
+        let mut mesh = split_triangles(&split_triangles(&two_cubes()));
+        let topo = mesh.topology();
+        let interior = (0..mesh.vertices.len() as u32)
+            .find(|&v| {
+                let tris = topo.vertex_triangles.row(v as usize);
+                !tris.is_empty()
+                    && tris
+                        .iter()
+                        .all(|&t| wall_key(mesh.triangle_cells[t as usize]) == [2, 3])
+            })
+            .expect("the shared wall has an interior vertex");
+        mesh.vertices[interior as usize][0] += 0.3;
+        (mesh, interior)
+    }
+
+    #[test]
+    fn the_relaxation_converges_to_the_harmonic_wall_before_its_last_iteration() {
+        let (mut mesh, bent) = cubes_with_bent_wall();
+        let links = Connectivity::of(&mesh);
+        // Two triangles of the bent wall stand for a tangle there (the relaxation only
+        // reads their walls).
+        let wall: Vec<u32> = links.topo.vertex_triangles.row(bent as usize)[..2].to_vec();
+        let scope = RelaxScope {
+            level: 0,
+            corners_move: false,
+            corners_free: FreedCorners::None,
+            open: false,
+        };
+        let early = relaxation(&mut mesh, &links, &[[wall[0], wall[1]]], &[], scope, 400)
+            .expect("the wall relaxes");
+        let late = relaxation(
+            &mut mesh,
+            &links,
+            &[[wall[0], wall[1]]],
+            &[],
+            scope,
+            100_000,
+        )
+        .expect("the wall relaxes");
+        // Converged: the wall is the plane x = 1 again, each vertex at the mean of its
+        // neighbours, and more iterations change nothing beyond the tolerance.
+        assert!(!early.moves.is_empty());
+        assert!(early.iterations < 400, "{} iterations", early.iterations);
+        assert_eq!(early.iterations, late.iterations);
+        for (&(v, x), &(w, y)) in early.moves.iter().zip(&late.moves) {
+            assert_eq!(v, w);
+            assert!((x[0] - 1.0).abs() < 1e-7, "vertex {v} at x = {}", x[0]);
+            assert!(distance(x, y) < 1e-6, "vertex {v}: {x:?} vs {y:?}");
+        }
+        // The mesh itself is left as it was.
+        assert!((mesh.vertices[bent as usize][0] - 1.3).abs() < 1e-12);
+    }
 }
