@@ -98,6 +98,7 @@ for name in "${inputs[@]}"; do
   cgal=-
   cgal_ratio=-
   if [ -x "$harness" ] && [[ $name != synth-1* || $name == synth-1000 ]]; then
+    mkdir -p "$work/harness_$name" # the harness writes into an existing directory
     if "$harness" table "$image" "$name" "$work/harness_$name" >/dev/null 2>&1; then
       cgal=$(grep -h '^| IDRA (CGAL) |' "$work/harness_$name"/*.md | head -1 | awk -F'|' '{print $(NF-1)}' | tr -d ' ')
       [ -n "$cgal" ] && cgal_ratio=$(echo "$total / $cgal" | bc -l | xargs printf '%.2f')
