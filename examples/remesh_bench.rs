@@ -5,7 +5,10 @@
 //! and the same for the 1→4 split and a flip pass; writes the remeshed mesh.
 //!
 //! `cargo run --release --example remesh_bench -- IN.ply [OUT.ply] [--per-cell N]
-//!  [--iterations N] [--threads N] [--length L]`
+//!  [--iterations N] [--threads N] [--length L] [--bare]`
+//!
+//! `--bare`: the remeshing only (no estimators, crossings, split or flip pass), for
+//! profiling.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,6 +27,7 @@ struct Args {
     iterations: usize,
     threads: usize,
     length: Option<f64>,
+    bare: bool,
 }
 
 fn args() -> Args {
@@ -34,6 +38,7 @@ fn args() -> Args {
         iterations: 5,
         threads: 2,
         length: None,
+        bare: false,
     };
     let mut it = std::env::args().skip(1);
     let mut positional = Vec::new();
@@ -44,6 +49,7 @@ fn args() -> Args {
             "--iterations" => a.iterations = value().parse().expect("number"),
             "--threads" => a.threads = value().parse().expect("number"),
             "--length" => a.length = Some(value().parse().expect("number")),
+            "--bare" => a.bare = true,
             _ => positional.push(PathBuf::from(s)),
         }
     }
@@ -155,6 +161,36 @@ fn cpu_seconds() -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
+/// The remeshing alone: its times and counts, and the output written.
+fn bare(a: &Args, mesh: &TissueMesh, l: f64) -> dracostem::Result<()> {
+    let options = RemeshOptions {
+        iterations: a.iterations,
+        ..RemeshOptions::new(l)
+    };
+    let cpu = cpu_seconds();
+    let (out, report) = remesh(mesh, &[], &options)?;
+    let cpu = cpu_seconds() - cpu;
+    println!(
+        "remesh L {l:.3}: {:.3} s wall, {cpu:.3} s CPU (split {:.3}, collapse {:.3}, flip {:.3}, \
+         smooth {:.3}); {} splits, {} collapses, {} flips, {} moves, {} refused; {} triangles",
+        report.seconds,
+        report.stage_seconds[0],
+        report.stage_seconds[1],
+        report.stage_seconds[2],
+        report.stage_seconds[3],
+        report.splits,
+        report.collapses,
+        report.flips,
+        report.smoothing_moves,
+        report.rejected,
+        out.triangles.len()
+    );
+    if let Some(path) = &a.output {
+        dracostem::io::write(&out, path, dracostem::io::Format::from_path(path)?)?;
+    }
+    Ok(())
+}
+
 fn main() -> dracostem::Result<()> {
     let a = args();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -169,6 +205,9 @@ fn run(a: &Args) -> dracostem::Result<()> {
     let l = a
         .length
         .unwrap_or_else(|| target_edge_length(&mesh, a.per_cell));
+    if a.bare {
+        return bare(a, &mesh, l);
+    }
     println!(
         "{}: {} cells, target edge length {l:.3} µm ({} triangles per cell), {} threads",
         a.input.display(),

@@ -83,6 +83,11 @@ impl Grid {
         (((x - self.origin[a]) * self.inv_cell).max(0.0) as usize).min(self.dims[a] - 1)
     }
 
+    /// The cell index on axis `a` of the lower corner of entry `e`'s box.
+    fn lower(&self, e: &Entry, a: usize) -> usize {
+        self.index(f64::from(e.b[0][a]), a)
+    }
+
     fn range(&self, b: &Box3) -> [[usize; 3]; 2] {
         [
             [0, 1, 2].map(|a| self.index(b[0][a], a)),
@@ -109,48 +114,58 @@ impl Grid {
     }
 
     /// Registers exactly the triangles with a box in `boxes` (index = triangle), forgetting
-    /// every other registration; built in parallel, each cell's entries in triangle order.
+    /// every other registration; each cell's entries in triangle order, the slots in
+    /// ascending cell order (a counting sort by cell: two passes over the triangles).
     pub fn rebuild(&mut self, boxes: &[Option<Box3>]) {
         use rayon::prelude::*;
-        let narrow_boxes: Vec<Option<BoxF>> =
-            boxes.par_iter().map(|b| b.map(|b| narrow(&b))).collect();
-        let mut keyed: Vec<(u32, u32)> = narrow_boxes
+        let narrow_boxes: Vec<BoxF> = boxes
             .par_iter()
-            .enumerate()
-            .filter_map(|(t, b)| b.map(|b| (t as u32, b)))
-            .flat_map_iter(|(t, b)| {
-                let [lo, hi] = self.range_f(&b);
-                let mut keys = Vec::new();
-                for_cells(lo, hi, None, |c| keys.push((self.key(c) as u32, t)));
-                keys
-            })
+            .map(|b| b.map_or([[f32::NAN; 3]; 2], |b| narrow(&b)))
             .collect();
-        keyed.par_sort_unstable();
+        let ranges: Vec<Option<[[usize; 3]; 2]>> = boxes
+            .par_iter()
+            .zip(&narrow_boxes)
+            .map(|(b, bf)| b.map(|_| self.range_f(bf)))
+            .collect();
         for &s in &self.slot_keys {
             self.slot_of[s as usize] = NO_SLOT;
         }
         self.slot_keys.clear();
         self.slots.clear();
         self.claims.clear();
-        for group in keyed.chunk_by(|x, y| x.0 == y.0) {
-            let key = group[0].0;
-            self.slot_of[key as usize] = self.slots.len() as u32;
-            self.slot_keys.push(key);
-            self.slots.push(
-                group
-                    .iter()
-                    .map(|&(_, t)| Entry {
-                        t,
-                        b: narrow_boxes[t as usize].unwrap_or([[f32::NAN; 3]; 2]),
-                    })
-                    .collect(),
-            );
-            self.claims.push([0; 2]);
+        // The occupied cells, ascending, and their entry counts.
+        for [lo, hi] in ranges.iter().flatten() {
+            for_cells(*lo, *hi, None, |c| {
+                let key = self.key(c);
+                if self.slot_of[key] == NO_SLOT {
+                    self.slot_of[key] = 0;
+                    self.slot_keys.push(key as u32);
+                }
+            });
         }
-        self.boxes = narrow_boxes
-            .into_iter()
-            .map(|b| b.unwrap_or([[f32::NAN; 3]; 2]))
-            .collect();
+        self.slot_keys.par_sort_unstable();
+        let mut counts = vec![0usize; self.slot_keys.len()];
+        for (s, &key) in self.slot_keys.iter().enumerate() {
+            self.slot_of[key as usize] = s as u32;
+        }
+        for [lo, hi] in ranges.iter().flatten() {
+            for_cells(*lo, *hi, None, |c| {
+                counts[self.slot_of[self.key(c)] as usize] += 1;
+            });
+        }
+        self.slots = counts.into_iter().map(Vec::with_capacity).collect();
+        self.claims = vec![[0; 2]; self.slots.len()];
+        for (t, range) in ranges.iter().enumerate() {
+            let Some([lo, hi]) = range else {
+                continue;
+            };
+            let b = narrow_boxes[t];
+            for_cells(*lo, *hi, None, |c| {
+                let s = self.slot_of[self.key(c)] as usize;
+                self.slots[s].push(Entry { t: t as u32, b });
+            });
+        }
+        self.boxes = narrow_boxes;
     }
 
     /// Registers new triangle `t` with box `b`.
@@ -214,11 +229,10 @@ impl Grid {
                 return;
             }
             for e in &self.slots[slot as usize] {
-                if !overlap_f(&e.b, &qf) {
-                    continue;
-                }
-                let corner = [0, 1, 2].map(|a| self.index(f64::from(e.b[0][a]).max(q[0][a]), a));
-                if corner == c {
+                // The lower corner of the intersection is max(the entry's lower cell, the
+                // query's) per axis (`index` is monotone), and both are at most `c`.
+                if overlap_f(&e.b, &qf) && (0..3).all(|a| c[a] == lo[a] || self.lower(e, a) == c[a])
+                {
                     out.push(*e);
                 }
             }
@@ -244,15 +258,21 @@ impl Grid {
                     key / (self.dims[0] * self.dims[1]),
                 ];
                 let list = &self.slots[s];
+                // Bit a: the entry's lower cell on axis a is `c`'s; the pair's lower corner
+                // (the max of the two lower cells, both at most `c`) is `c` when every axis
+                // has the bit in one of the two.
+                let lower: Vec<u8> = list
+                    .iter()
+                    .map(|e| {
+                        (0..3)
+                            .map(|a| u8::from(self.lower(e, a) == c[a]) << a)
+                            .sum()
+                    })
+                    .collect();
                 let mut out = Vec::new();
                 for (i, e) in list.iter().enumerate() {
-                    for f in &list[i + 1..] {
-                        if !overlap_f(&e.b, &f.b) {
-                            continue;
-                        }
-                        let corner =
-                            [0, 1, 2].map(|a| self.index(f64::from(e.b[0][a].max(f.b[0][a])), a));
-                        if corner != c {
+                    for (f, &fl) in list[i + 1..].iter().zip(&lower[i + 1..]) {
+                        if !overlap_f(&e.b, &f.b) || lower[i] | fl != 7 {
                             continue;
                         }
                         let (t, u) = (e.t.min(f.t), e.t.max(f.t));

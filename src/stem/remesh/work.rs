@@ -302,25 +302,29 @@ impl Work {
         }
     }
 
-    /// The unique edges (lo, hi) of the live triangles, ascending.
+    /// The unique edges (lo, hi) of the live triangles, ascending: each vertex's higher
+    /// neighbours in its star, vertex by vertex (no global sort).
     pub fn edges(&self) -> Vec<[u32; 2]> {
         use rayon::prelude::*;
-        let mut keys: Vec<u64> = (0..self.tris.len())
+        const CHUNK: usize = 2048;
+        let chunks: Vec<Vec<[u32; 2]>> = (0..self.pos.len().div_ceil(CHUNK))
             .into_par_iter()
-            .filter(|&t| self.talive[t])
-            .flat_map_iter(|t| {
-                let tri = self.tris[t];
-                (0..3).map(move |k| {
-                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
-                })
+            .map(|c| {
+                let mut out = Vec::new();
+                let mut up: Vec<u32> = Vec::new();
+                for v in (c * CHUNK) as u32..((c + 1) * CHUNK).min(self.pos.len()) as u32 {
+                    up.clear();
+                    for &t in &self.vtris[v as usize] {
+                        up.extend(self.tris[t as usize].iter().filter(|&&w| w > v));
+                    }
+                    up.sort_unstable();
+                    up.dedup();
+                    out.extend(up.iter().map(|&w| [v, w]));
+                }
+                out
             })
             .collect();
-        keys.par_sort_unstable();
-        keys.dedup();
-        keys.into_iter()
-            .map(|k| [(k >> 32) as u32, k as u32])
-            .collect()
+        chunks.concat()
     }
 
     /// The mesh of the live vertices and triangles (in index order), with the fixed flag
