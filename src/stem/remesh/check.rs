@@ -221,9 +221,15 @@ pub(crate) fn crossing_pairs(
 /// `is_changed[u]`, sorted: [`crossing_pairs`] for a step that changed most triangles, by
 /// one pass over the grid's cells. The grid must hold every live triangle's current box.
 pub(crate) fn crossing_pairs_bulk(work: &Work, grid: &Grid, is_changed: &[bool]) -> Vec<[u32; 2]> {
-    let tri = |x: u32| Tri::new(work.tris[x as usize], work.points(x));
+    use rayon::prelude::*;
+    // Each triangle's corners and normal once, not once per pair.
+    let tris: Vec<Tri> = (0..work.tris.len() as u32)
+        .into_par_iter()
+        .map(|x| Tri::new(work.tris[x as usize], work.points(x)))
+        .collect();
     grid.overlapping_pairs(|t, u| {
-        (is_changed[t as usize] || is_changed[u as usize]) && intersect(&tri(t), &tri(u))
+        (is_changed[t as usize] || is_changed[u as usize])
+            && intersect(&tris[t as usize], &tris[u as usize])
     })
 }
 
@@ -303,10 +309,10 @@ impl Plane {
         }
     }
 
-    /// The value of `x` and its margin.
+    /// The value of `x` and |x − o|².
     fn value(&self, x: Vec3) -> (f64, f64) {
         let d = sub(x, self.o);
-        (dot(d, self.m), SIDE_MARGIN * (dot(d, d) * self.mm).sqrt())
+        (dot(d, self.m), dot(d, d))
     }
 
     /// Whether every point of `q` is strictly on one side.
@@ -325,15 +331,17 @@ impl Plane {
     /// Whether the values of `t` and `u` lie in two ranges apart by more than the
     /// margins.
     fn apart(&self, t: &[Vec3; 3], u: &[Vec3; 3]) -> bool {
+        // The largest margin of a triangle's points from its largest |x − o|² (the margin
+        // is monotone in it, so this is the largest of the points' margins exactly).
         let range = |x: &[Vec3; 3]| {
-            let (mut lo, mut hi, mut margin) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+            let (mut lo, mut hi, mut far) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
             for &p in x {
-                let (v, m) = self.value(p);
+                let (v, dd) = self.value(p);
                 lo = lo.min(v);
                 hi = hi.max(v);
-                margin = margin.max(m);
+                far = far.max(dd);
             }
-            (lo, hi, margin)
+            (lo, hi, SIDE_MARGIN * (far * self.mm).sqrt())
         };
         let (tl, th, tm) = range(t);
         let (ul, uh, um) = range(u);
@@ -362,45 +370,64 @@ fn plane_separated(t: &Tri, u: &Tri) -> bool {
         }
     }
     let (tp, up) = (&t.p, &u.p);
-    let flat = if dot(t.n, u.n) >= 0.0 {
-        add(t.n, u.n)
-    } else {
-        sub(t.n, u.n)
-    };
     match count {
         0 => {
             if Plane::new(tp[0], t.n).apart(tp, up) || Plane::new(up[0], u.n).apart(tp, up) {
                 return true;
             }
             (0..3).any(|k| {
-                Plane::new(tp[k], cross(sub(tp[(k + 1) % 3], tp[k]), t.n)).apart(tp, up)
-                    || Plane::new(up[k], cross(sub(up[(k + 1) % 3], up[k]), u.n)).apart(tp, up)
+                Plane::new(tp[k], cross(sub(tp[NEXT[k]], tp[k]), t.n)).apart(tp, up)
+                    || Plane::new(up[k], cross(sub(up[NEXT[k]], up[k]), u.n)).apart(tp, up)
             })
         }
         1 => {
             let (i, j) = shared[0];
             let o = tp[i];
-            let tt = [tp[(i + 1) % 3], tp[(i + 2) % 3]];
-            let uu = [up[(j + 1) % 3], up[(j + 2) % 3]];
+            let tt = [tp[NEXT[i]], tp[PREV[i]]];
+            let uu = [up[NEXT[j]], up[PREV[j]]];
             if Plane::new(o, t.n).one_side(&uu) || Plane::new(o, u.n).one_side(&tt) {
                 return true;
             }
+            // The gap bisectors, the directions normalised as they are needed.
+            let flat = flat_normal(t, u);
             let dir = |x: Vec3| normalize(sub(x, o));
-            let (ta, tb, ua, ub) = (dir(tt[0]), dir(tt[1]), dir(uu[0]), dir(uu[1]));
-            [(ta, ua), (ta, ub), (tb, ua), (tb, ub)]
-                .iter()
-                .any(|&(a, b)| Plane::new(o, cross(add(a, b), flat)).opposite(&tt, &uu))
+            let bisector =
+                |a: Vec3, b: Vec3| Plane::new(o, cross(add(a, b), flat)).opposite(&tt, &uu);
+            let (ta, ua) = (dir(tt[0]), dir(uu[0]));
+            if bisector(ta, ua) {
+                return true;
+            }
+            let ub = dir(uu[1]);
+            if bisector(ta, ub) {
+                return true;
+            }
+            let tb = dir(tt[1]);
+            bisector(tb, ua) || bisector(tb, ub)
         }
         2 => {
             let k = (0..3).find(|&k| !u.v.contains(&t.v[k])).unwrap_or(0);
             let l = (0..3).find(|&l| !t.v.contains(&u.v[l])).unwrap_or(0);
-            let (a, b) = (tp[(k + 1) % 3], tp[(k + 2) % 3]);
+            let (a, b) = (tp[NEXT[k]], tp[PREV[k]]);
             if Plane::new(a, t.n).one_side(&[up[l]]) || Plane::new(a, u.n).one_side(&[tp[k]]) {
                 return true;
             }
-            Plane::new(a, cross(sub(b, a), flat)).opposite(&[tp[k]], &[up[l]])
+            Plane::new(a, cross(sub(b, a), flat_normal(t, u))).opposite(&[tp[k]], &[up[l]])
         }
         _ => false,
+    }
+}
+
+/// The next and previous corner of a triangle corner.
+const NEXT: [usize; 3] = [1, 2, 0];
+const PREV: [usize; 3] = [2, 0, 1];
+
+/// The sum of the two normals, oriented alike: the normal of the common plane of two
+/// (nearly) coplanar triangles, whose in-plane directions the fallback planes use.
+fn flat_normal(t: &Tri, u: &Tri) -> Vec3 {
+    if dot(t.n, u.n) >= 0.0 {
+        add(t.n, u.n)
+    } else {
+        sub(t.n, u.n)
     }
 }
 
@@ -438,6 +465,9 @@ mod tests {
                 }
                 u[..shared].copy_from_slice(&t[..shared]);
             }
+            // The shared corners at any position of `u` (the filters index corners).
+            u.rotate_left((i / 6) % 3);
+            uv.rotate_left((i / 6) % 3);
             let exact = triangles_intersect([0, 1, 2], t, uv, u);
             let (a, b) = (Tri::new([0, 1, 2], t), Tri::new(uv, u));
             assert_eq!(intersect(&a, &b), exact, "case {i}");
