@@ -1,7 +1,9 @@
 //! The embedding guard of STEM: applies a batch of proposed vertex positions and shortens
 //! or undoes the moves that would make two triangles intersect (exact test of
-//! `mesh::intersections`, on a grid whose boxes cover both the old and the proposed
-//! positions, so one index serves every round of the batch).
+//! `mesh::intersections`). A batch moving much of the mesh lists its near pairs once
+//! (`mesh::intersections::NearPairs`: the pairs of triangles whose boxes over the old and
+//! the proposed positions overlap), so that every round tests the near pairs of the
+//! triangles it moved, and only those whose current boxes overlap.
 //!
 //! Pairs that already intersect before the batch ("tolerated", e.g. crossings the DRACO
 //! mesh came with) do not block a move, but a pair that stops intersecting leaves the
@@ -12,14 +14,14 @@
 //! 2·area / (longest edge)² (√3/2 when equilateral, 0 when degenerate) falls below
 //! [`SHAPE_FLOOR`] and below its ratio before the batch counts like a new intersection.
 //!
-//! Rounds: every vertex of a newly intersecting pair (or flattened triangle) that moved goes back halfway towards
-//! its old position, and all the way after [`HALVINGS`] rounds; only the triangles around
-//! the vertices moved back are checked again. It ends because each round moves at least
+//! Rounds: every vertex of a newly intersecting pair (or flattened triangle) that moved
+//! goes back halfway towards its old position, and all the way after [`HALVINGS`] rounds;
+//! only the triangles around the vertices moved back are checked again. It ends because each round moves at least
 //! one vertex back, and the old positions are free of new intersections.
 
 use crate::geometry::vec::{Vec3, add, cross, dot, norm, scale, sub};
 use crate::mesh::TissueMesh;
-use crate::mesh::intersections::{TriangleIndex, crossings_involving};
+use crate::mesh::intersections::{NearPairs, crossings_involving, triangle_boxes, update_boxes};
 use crate::mesh::topology::Csr;
 
 /// Rounds a vertex is moved back halfway before it is put back where it was.
@@ -101,26 +103,14 @@ pub fn apply_moves_within(
         return stats;
     }
     let mut check = triangles_of(vertex_triangles, &moved);
-    // A batch moving much of the mesh: one index of it, its boxes covering the old and the
-    // proposed positions; a small batch: the local check, which indexes only the checked
-    // triangles (no index of the whole mesh to build and sort).
-    let index = if 4 * check.len() > mesh.triangles.len() {
-        let Some(index) = TriangleIndex::covering(mesh, Some(proposed)) else {
-            return stats;
-        };
-        Some(index)
-    } else {
-        None
-    };
-    let find = |mesh: &TissueMesh, triangles: &[u32]| match &index {
-        Some(index) => index.crossings_involving(mesh, triangles),
-        None => crossings_involving(mesh, triangles),
+    let Some(mut finder) = Finder::new(mesh, proposed, check.len()) else {
+        return stats;
     };
     let floors = Floors::new(mesh, &check);
     mesh.vertices.copy_from_slice(proposed);
     let mut halvings = vec![0u8; old.len()];
     loop {
-        let found = find(mesh, &check);
+        let found = finder.find(mesh, &check);
         let (inside, new): (Vec<[u32; 2]>, Vec<[u32; 2]>) = found
             .into_iter()
             .filter(|p| tolerated.binary_search(p).is_err())
@@ -174,10 +164,49 @@ pub fn apply_moves_within(
     }
     stats.shortened -= stats.rejected.min(stats.shortened);
     if !tolerated.is_empty() {
-        let still = find(mesh, &tolerated_triangles(tolerated));
+        let still = finder.find(mesh, &tolerated_triangles(tolerated));
         tolerated.retain(|p| still.binary_search(p).is_ok());
     }
     stats
+}
+
+/// How a batch finds the intersecting pairs involving the triangles it changed.
+enum Finder {
+    /// [`crossings_involving`], for a few triangles.
+    Local,
+    /// The near pairs of the whole batch, with the current box of every triangle
+    /// (computed at the first search).
+    Near(NearPairs, Vec<[Vec3; 2]>),
+}
+
+impl Finder {
+    /// The finder of a batch moving `mesh` to `proposed` and changing `changed` triangles
+    /// (None: nothing to index).
+    fn new(mesh: &TissueMesh, proposed: &[Vec3], changed: usize) -> Option<Finder> {
+        // A batch moving much of the mesh: its near pairs, over the old and the proposed
+        // positions; a small batch: the local check, which indexes only the checked
+        // triangles (no index of the whole mesh to build and sort).
+        if 4 * changed <= mesh.triangles.len() {
+            return Some(Finder::Local);
+        }
+        NearPairs::covering(mesh, proposed).map(|near| Finder::Near(near, Vec::new()))
+    }
+
+    /// The intersecting pairs involving `triangles` (sorted, unique), which hold every
+    /// triangle moved since the previous search.
+    fn find(&mut self, mesh: &TissueMesh, triangles: &[u32]) -> Vec<[u32; 2]> {
+        match self {
+            Finder::Local => crossings_involving(mesh, triangles),
+            Finder::Near(near, boxes) => {
+                if boxes.is_empty() {
+                    *boxes = triangle_boxes(mesh);
+                } else {
+                    update_boxes(mesh, boxes, triangles);
+                }
+                near.crossings_involving(mesh, boxes, triangles)
+            }
+        }
+    }
 }
 
 /// The shape ratio each triangle of a batch may not go below: its ratio before the batch,

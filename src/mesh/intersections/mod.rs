@@ -24,6 +24,10 @@
 //! [`crossing_triangle_pairs`] checks a whole mesh; [`crossings_involving`] checks a few
 //! triangles against all the others (the local check behind every move of STEM).
 
+mod near_pairs;
+
+pub use near_pairs::{NearPairs, triangle_boxes, update_boxes};
+
 use crate::complex::orient3d;
 use crate::geometry::predicates::orient2d;
 use crate::geometry::vec::Vec3;
@@ -63,10 +67,11 @@ pub fn triangles_cross(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
 /// indices are shared vertices) and positions; see the module documentation for what
 /// counts.
 pub fn triangles_intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3]) -> bool {
-    if one_side(t, u, &tv, &uv) || one_side(u, t, &uv, &tv) {
+    let (t_shared, u_shared) = (tv.map(|v| uv.contains(&v)), uv.map(|v| tv.contains(&v)));
+    if one_side(t, u, u_shared) || one_side(u, t, t_shared) {
         return false;
     }
-    let shared = tv.iter().filter(|v| uv.contains(v)).count();
+    let shared = t_shared.iter().filter(|&&s| s).count();
     match shared {
         0 => triangles_cross(t, u) || coplanar_overlap(t, u),
         1 => {
@@ -90,11 +95,12 @@ pub fn triangles_intersect(tv: [u32; 3], t: [Vec3; 3], uv: [u32; 3], u: [Vec3; 3
 }
 
 /// A floating-point certificate that the two triangles do not intersect: the vertices of
-/// `u` that are not vertices of `t` lie strictly on one side of the plane of `t`, by a
-/// margin far above the rounding error of the computation (relative 1e-10, where the
-/// error is below 1e-14), so that `u` meets that plane at most in shared vertices.
+/// `u` that are not vertices of `t` (`shared[k]`: `u[k]` is one) lie strictly on one side
+/// of the plane of `t`, by a margin far above the rounding error of the computation
+/// (relative 1e-10, where the error is below 1e-14), so that `u` meets that plane at most
+/// in shared vertices.
 /// `false` means "not certain", never "intersecting": the exact tests decide then.
-fn one_side(t: [Vec3; 3], u: [Vec3; 3], tv: &[u32; 3], uv: &[u32; 3]) -> bool {
+fn one_side(t: [Vec3; 3], u: [Vec3; 3], shared: [bool; 3]) -> bool {
     let e1 = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
     let e2 = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
     let n = [
@@ -106,7 +112,7 @@ fn one_side(t: [Vec3; 3], u: [Vec3; 3], tv: &[u32; 3], uv: &[u32; 3]) -> bool {
     let l2 = e2[0].abs() + e2[1].abs() + e2[2].abs();
     let mut side = 0.0f64;
     for k in 0..3 {
-        if tv.contains(&uv[k]) {
+        if shared[k] {
             continue;
         }
         let d = [u[k][0] - t[0][0], u[k][1] - t[0][1], u[k][2] - t[0][2]];
@@ -127,7 +133,11 @@ fn one_side(t: [Vec3; 3], u: [Vec3; 3], tv: &[u32; 3], uv: &[u32; 3]) -> bool {
 /// strictly inside the other. Decided in the coordinate plane most parallel to `t`, where
 /// the orientations of coplanar points are those of the 3D plane.
 fn coplanar_overlap(t: [Vec3; 3], u: [Vec3; 3]) -> bool {
-    if u.iter().any(|&p| orient3d(t[0], t[1], t[2], p) != 0.0) {
+    // A vertex of `u` at a vertex of `t` lies in its plane: no predicate to evaluate
+    // (a degenerate one costs the most, in exact arithmetic).
+    if u.iter()
+        .any(|&p| !t.contains(&p) && orient3d(t[0], t[1], t[2], p) != 0.0)
+    {
         return false;
     }
     let n = crate::geometry::vec::triangle_cross(t[0], t[1], t[2]);
@@ -217,6 +227,24 @@ impl Grid {
         let dims = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / cell) as usize + 1);
         Some(Grid {
             origin: lo,
+            cell,
+            dims,
+        })
+    }
+
+    /// A grid over `boxes` (not empty) with cells the mean of their longest sides, bounded
+    /// as in [`Grid::of`].
+    fn of_boxes(boxes: &[[Vec3; 2]]) -> Option<Grid> {
+        let all = boxes.iter().copied().reduce(union_box)?;
+        let n = boxes.len() as f64;
+        let side = |b: &[Vec3; 2]| (0..3).map(|a| b[1][a] - b[0][a]).fold(0.0, f64::max);
+        let mean = boxes.iter().map(side).sum::<f64>() / n;
+        let cell = mean
+            .max(side(&all) / (4.0 * n.cbrt()))
+            .max(f64::MIN_POSITIVE);
+        let dims = [0, 1, 2].map(|a| ((all[1][a] - all[0][a]) / cell) as usize + 1);
+        Some(Grid {
+            origin: all[0],
             cell,
             dims,
         })
