@@ -16,8 +16,9 @@
 //!
 //! Rounds: every vertex of a newly intersecting pair (or flattened triangle) that moved
 //! goes back halfway towards its old position, and all the way after [`HALVINGS`] rounds;
-//! only the triangles around the vertices moved back are checked again. It ends because each round moves at least
-//! one vertex back, and the old positions are free of new intersections.
+//! only the triangles around the vertices moved back are checked again. It ends because
+//! each round moves at least one vertex back, and the old positions are free of new
+//! intersections.
 
 use crate::geometry::vec::{Vec3, add, cross, dot, norm, scale, sub};
 use crate::mesh::TissueMesh;
