@@ -46,8 +46,12 @@ const FAMILIES: [&str; 10] = [
 const STEM_MESHES_MEASURED: usize = 27;
 
 /// Of those, the meshes made from a DRACO mesh whose walls cross (all crossings removed),
-/// as measured.
-const STEM_UNTANGLED_MEASURED: usize = 3;
+/// as measured (3 before `draco::position` placed bent cells inside themselves: one of
+/// those DRACO meshes has no crossing left, the STEM meshes and refusals are as many).
+const STEM_UNTANGLED_MEASURED: usize = 2;
+
+/// DRACO-STEM runs refused as not untangled, as measured: at most that many.
+const STEM_REFUSED_MEASURED: usize = 8;
 
 /// Seeds per family.
 const CASES_PER_FAMILY: u64 = 4;
@@ -420,6 +424,11 @@ fn random_small_volumes_give_a_valid_mesh_or_a_clear_error() {
         tally.stem_meshes >= STEM_MESHES_MEASURED,
         "{} DRACO-STEM meshes, {STEM_MESHES_MEASURED} measured ({tally:?})",
         tally.stem_meshes
+    );
+    assert!(
+        tally.stem_not_embedded <= STEM_REFUSED_MEASURED,
+        "{} DRACO-STEM meshes refused, {STEM_REFUSED_MEASURED} measured ({tally:?})",
+        tally.stem_not_embedded
     );
     assert!(
         tally.stem_untangled >= STEM_UNTANGLED_MEASURED,
