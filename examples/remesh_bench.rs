@@ -17,7 +17,7 @@ use dracostem::mesh::TissueMesh;
 use dracostem::mesh::intersections::crossing_triangle_pairs;
 use dracostem::quality::{Estimator, QualityOptions, compute_intrinsic};
 use dracostem::stem::flip::{FlipEnergy, flip_edges};
-use dracostem::stem::remesh::{RemeshOptions, remesh, target_edge_length};
+use dracostem::stem::remesh::{RemeshOptions, RemeshReport, remesh, target_edge_length};
 use dracostem::stem::split::split_triangles;
 
 struct Args {
@@ -162,14 +162,24 @@ fn cpu_seconds() -> f64 {
 }
 
 /// The remeshing alone: its times and counts, and the output written.
-fn bare(a: &Args, mesh: &TissueMesh, l: f64) -> dracostem::Result<()> {
+/// The remeshing of `mesh` at edge length `l` with the asked iterations, and its CPU
+/// seconds.
+fn timed_remesh(
+    a: &Args,
+    mesh: &TissueMesh,
+    l: f64,
+) -> dracostem::Result<(TissueMesh, RemeshReport, f64)> {
     let options = RemeshOptions {
         iterations: a.iterations,
         ..RemeshOptions::new(l)
     };
     let cpu = cpu_seconds();
     let (out, report) = remesh(mesh, &[], &options)?;
-    let cpu = cpu_seconds() - cpu;
+    Ok((out, report, cpu_seconds() - cpu))
+}
+
+fn bare(a: &Args, mesh: &TissueMesh, l: f64) -> dracostem::Result<()> {
+    let (out, report, cpu) = timed_remesh(a, mesh, l)?;
     println!(
         "remesh L {l:.3}: {:.3} s wall, {cpu:.3} s CPU (split {:.3}, collapse {:.3}, flip {:.3}, \
          smooth {:.3}); {} splits, {} collapses, {} flips, {} moves, {} refused; {} triangles",
@@ -223,13 +233,7 @@ fn run(a: &Args) -> dracostem::Result<()> {
     line("split 1→4", &split)?;
     println!("           split: {split_seconds:.3} s");
 
-    let options = RemeshOptions {
-        iterations: a.iterations,
-        ..RemeshOptions::new(l)
-    };
-    let cpu = cpu_seconds();
-    let (out, report) = remesh(&mesh, &[], &options)?;
-    let cpu = cpu_seconds() - cpu;
+    let (out, report, cpu) = timed_remesh(a, &mesh, l)?;
     line("remeshed", &out)?;
     println!(
         "           remesh: {:.3} s wall, {cpu:.3} s CPU (split {:.3}, collapse {:.3}, flip {:.3}, smooth {:.3}); \

@@ -282,10 +282,8 @@ impl Grid {
     }
 }
 
-/// The triangles of a mesh bucketed by the cells of a uniform grid: the spatial index of
-/// the local checks. Each triangle's box may be enlarged to cover the positions its
-/// vertices can move to ([`TriangleIndex::covering`]), so that one index serves every
-/// intermediate state of a batch of moves.
+/// The triangles of a mesh bucketed by the cells of a uniform grid, at their current
+/// positions: the spatial index of the whole-mesh and the local checks.
 pub struct TriangleIndex {
     grid: Grid,
     boxes: Vec<[Vec3; 2]>,
@@ -296,28 +294,8 @@ impl TriangleIndex {
     /// The index of the triangles of `mesh` at their current positions (None for a mesh
     /// without vertices).
     pub fn new(mesh: &TissueMesh) -> Option<TriangleIndex> {
-        Self::covering(mesh, None)
-    }
-
-    /// The index of the triangles of `mesh` with boxes covering both the current vertex
-    /// positions and `targets` (one per vertex): valid for any positions on the segments
-    /// between the two, as long as the triangles themselves do not change.
-    pub fn covering(mesh: &TissueMesh, targets: Option<&[Vec3]>) -> Option<TriangleIndex> {
         let grid = Grid::of(mesh)?;
-        let boxes: Vec<[Vec3; 2]> = (0..mesh.triangles.len())
-            .into_par_iter()
-            .map(|t| {
-                let b = bounding_box(mesh.triangle_points(t));
-                match targets {
-                    Some(x) => {
-                        let tri = mesh.triangles[t];
-                        let c = bounding_box(tri.map(|v| x[v as usize]));
-                        union_box(b, c)
-                    }
-                    None => b,
-                }
-            })
-            .collect();
+        let boxes = triangle_boxes(mesh);
         let mut keyed: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
             .into_par_iter()
             .flat_map_iter(|t| grid.cells_of(boxes[t as usize]).map(move |k| (k, t)))
