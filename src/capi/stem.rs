@@ -30,7 +30,7 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_remesh_iterations",
-        "isotropic remeshing iterations, 0 for none (default 5)",
+        "isotropic remeshing iterations, 0 for none (default 3)",
     ),
     (
         "stem_project_surface",
@@ -82,6 +82,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "largest distance at which an image boundary attracts a vertex, µm (default 2)",
     ),
     (
+        "stem_guard_every",
+        "optimization passes whose moves the embedding guard checks together, at least 1 (default 7)",
+    ),
+    (
         "stem_flip_passes",
         "greedy edge-flip passes after each optimization pass, 0 for none (default 0: the polish remeshing flips)",
     ),
@@ -91,7 +95,7 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_polish_iterations",
-        "remeshing iterations after the optimization, corners kept (default 3)",
+        "remeshing iterations after the optimization, corners kept (default 2)",
     ),
     (
         "stem_smoothing_iterations",
@@ -179,6 +183,14 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_weight_regularization" => w.regularization = weight(value)?,
         "stem_weight_image" => w.image = weight(value)?,
         "stem_attach_max_distance" => stem.optimize.attach_max_distance = positive(key, value)?,
+        "stem_guard_every" => {
+            stem.optimize.guard_every = count(key, value, 100_000)?;
+            if stem.optimize.guard_every == 0 {
+                return Err(Failure::invalid(format!(
+                    "option `{key}`: 0 passes per guarded batch (use 1 to check every pass)"
+                )));
+            }
+        }
         "stem_flip_passes" => stem.flip_passes = count(key, value, 1000)?,
         "stem_flip_valence_weight" => stem.flip_valence_weight = real(key, value, 0.0, 1e6)?,
         "stem_polish_iterations" => stem.polish_iterations = count(key, value, 1000)?,

@@ -68,7 +68,9 @@ pub struct StemOptions {
     /// is longer than [`SPLIT_ABOVE`] times the target edge length (DRACO meshes), not to
     /// inputs already finer (an IDRA mesh from CGAL).
     pub split: bool,
-    /// Remeshing iterations (0: no remeshing).
+    /// Remeshing iterations (0: no remeshing). Default 3: on p194-t2 and seg_2_ok the
+    /// ten estimators after STEM are those of 5 iterations within 0.001, the first
+    /// iteration making most of the splits and collapses.
     pub remesh_iterations: usize,
     /// Project the outer-wall vertices onto the image's tissue surface first.
     pub project_surface: bool,
@@ -81,7 +83,8 @@ pub struct StemOptions {
     pub flip_valence_weight: f64,
     /// Remeshing iterations after the optimization (0: none): the same edge length, the
     /// corners kept, the optimized surface followed; it makes the triangles regular again
-    /// where the forces (and the corners pulled to the image) distorted them.
+    /// where the forces (and the corners pulled to the image) distorted them. Default 2 (3
+    /// gives the same estimators within 0.001; 1 leaves the area deviation 0.005 lower).
     pub polish_iterations: usize,
     /// Iterations of the final Taubin smoothing with fixed corners (reference step 3).
     pub smoothing_iterations: usize,
@@ -114,12 +117,12 @@ impl Default for StemOptions {
             edge_length: None,
             triangles_per_cell: 150.0,
             split: true,
-            remesh_iterations: 5,
+            remesh_iterations: 3,
             project_surface: true,
             optimize: OptimizeOptions::default(),
             flip_passes: 0,
             flip_valence_weight: 0.65,
-            polish_iterations: 3,
+            polish_iterations: 2,
             smoothing_iterations: 0,
             untangle_rounds: 20,
             untangle_reach: 8.0,
