@@ -168,6 +168,7 @@ fn every_stem_key_is_validated() {
         ("stem_weight_image", "inf"),
         ("stem_attach_max_distance", "0"),
         ("stem_flip_passes", "1.5"),
+        ("stem_guard_every", "0"),
         ("stem_untangle_rounds", ""),
     ];
     for (key, value) in bad {
@@ -182,6 +183,7 @@ fn every_stem_key_is_validated() {
         ("stem_split", "false"),
         ("stem_weight_image", "0"),
         ("stem_iterations", "5"),
+        ("stem_guard_every", "1"),
     ];
     for (key, value) in good {
         let (k, v) = (CString::new(key).unwrap(), CString::new(value).unwrap());

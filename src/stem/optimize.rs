@@ -426,7 +426,10 @@ mod tests {
                 &Progress::none(),
             )
             .unwrap();
-            assert!(report.guard.shortened + report.guard.rejected > 0, "{guard_every}");
+            assert!(
+                report.guard.shortened + report.guard.rejected > 0,
+                "{guard_every}"
+            );
             assert!(crossing_triangle_pairs(&m).is_empty(), "{guard_every}");
             invariants::check(&m).unwrap();
         }
