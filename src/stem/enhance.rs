@@ -31,7 +31,7 @@ use super::forces::{AttachTargets, ForceWeights};
 use super::guard::{GuardStats, apply_moves};
 use super::image_target::{BoundaryOptions, ImageBoundary};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize};
-use super::remesh::{RemeshOptions, RemeshReport, remesh};
+use super::remesh::{RemeshOptions, RemeshReport, remesh_checked_input};
 use super::skeleton::{Skeleton, VertexKind};
 use super::split::split_triangles;
 pub use super::untangle::UntangleReport;
@@ -149,7 +149,8 @@ pub struct StemReport {
     pub split: (usize, f64),
     /// Remeshing.
     pub remesh: RemeshReport,
-    /// Image boundary index: boundary samples and build seconds.
+    /// Image boundary index: boundary samples and build seconds (it is built while the
+    /// mesh is remeshed, so these seconds overlap the remeshing's).
     pub attach: (usize, f64),
     /// Projection onto the tissue surface: guarded moves and seconds.
     pub project: (GuardStats, f64),
@@ -203,6 +204,20 @@ pub fn automatic_edge_length(mesh: &TissueMesh, per_cell: f64) -> f64 {
     let topo = mesh.topology();
     let cells = topo.cell_labels.len().max(1) as f64;
     (surfaces / (per_cell * cells * REMESHED_TRIANGLE_AREA)).sqrt()
+}
+
+/// The number of cells of `mesh` (distinct labels of its triangles, the exterior aside).
+fn cell_count(mesh: &TissueMesh) -> usize {
+    let mut labels: Vec<u32> = mesh
+        .triangle_cells
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|&c| c != mesh.exterior)
+        .collect();
+    labels.sort_unstable();
+    labels.dedup();
+    labels.len()
 }
 
 /// The 1→4 split is applied when the mean edge is longer than this many target lengths.
@@ -290,8 +305,11 @@ pub fn enhance(
 /// [`enhance`], calling `observe(stage, mesh)` with the mesh after each stage that ran
 /// ("split", "remesh", "untangle input", "project", "optimize", "polish", "smooth",
 /// "untangle").
-/// Each stage's mesh is also checked against the tissue-mesh invariants; a stage that
-/// broke them fails the call with an `Algorithm` error naming the stage.
+///
+/// The tissue-mesh invariants are checked on the input and on the result (an invalid
+/// result is an `Algorithm` error); the stages in between are not checked one by one
+/// (each check costs about a tenth of a second on 80,000 triangles) — an observer that
+/// wants to know which stage broke them checks `mesh` itself, as the tests do.
 pub fn enhance_observed(
     mesh: &TissueMesh,
     image: Option<StemImage>,
@@ -300,12 +318,6 @@ pub fn enhance_observed(
     observe: &mut dyn FnMut(&str, &TissueMesh),
 ) -> Result<(TissueMesh, StemReport)> {
     let mut stage_done = |stage: &str, m: &TissueMesh| -> Result<()> {
-        invariants::check(m).map_err(|e| {
-            Error::new(
-                ErrorKind::Algorithm,
-                format!("STEM stage {stage} left an invalid mesh: {}", e.message),
-            )
-        })?;
         observe(stage, m);
         Ok(())
     };
@@ -351,19 +363,6 @@ pub fn enhance_observed(
     let mut tolerated = crossing_triangle_pairs(&work);
     report.input_crossings = tolerated.len();
 
-    // The image boundary index (attachment, projection).
-    let boundary = match image {
-        Some(img) => {
-            progress.report("stem attach", 0.0)?;
-            let t = Instant::now();
-            let b = ImageBoundary::build(img.volume, &BoundaryOptions::default());
-            report.attach = (b.stats().faces as usize, t.elapsed().as_secs_f64());
-            Some(b)
-        }
-        None => None,
-    };
-    let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
-
     if options.split && mean_edge_length(&work) > SPLIT_ABOVE * report.edge_length {
         progress.report("stem split", 0.0)?;
         let t = Instant::now();
@@ -372,15 +371,50 @@ pub fn enhance_observed(
         report.split = (work.triangles.len(), t.elapsed().as_secs_f64());
         stage_done("split", &work)?;
     }
+    // The image boundary index (attachment, projection) is built while the mesh is
+    // remeshed: the remeshing applies its operations one colour at a time, and the index's
+    // slabs fill the cores it leaves idle. Both are deterministic, so the pair is too.
+    if image.is_some() {
+        progress.report("stem attach", 0.0)?;
+    }
     if options.remesh_iterations > 0 {
         progress.report("stem remesh", 0.0)?;
-        (work, report.remesh) =
-            remesh_keeping_corners(&work, image, report.edge_length, options.remesh_iterations)?;
-        tolerated = crossing_triangle_pairs(&work);
+    }
+    let (boundary, remeshed) = rayon::join(
+        || {
+            image.map(|img| {
+                let t = Instant::now();
+                let b = ImageBoundary::build(img.volume, &BoundaryOptions::default());
+                (b, t.elapsed().as_secs_f64())
+            })
+        },
+        || {
+            (options.remesh_iterations > 0).then(|| {
+                remesh_keeping_corners(&work, image, report.edge_length, options.remesh_iterations)
+            })
+        },
+    );
+    let boundary = boundary.map(|(b, seconds)| {
+        report.attach = (b.stats().faces as usize, seconds);
+        b
+    });
+    let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
+    if let Some(remeshed) = remeshed {
+        (work, report.remesh) = remeshed?;
+        tolerated = crossings_after_remesh(&work, &tolerated);
         stage_done("remesh", &work)?;
     }
-    report.untangle_input =
-        untangle_stage(&mut work, &mut tolerated, targets, image, options, progress)?;
+    // Untangling and projection move vertices only: the corners found now serve the
+    // optimization too.
+    let corners = corner_targets(&work, image);
+    report.untangle_input = untangle_stage(
+        &mut work,
+        &mut tolerated,
+        targets,
+        &corners,
+        options,
+        progress,
+    )?;
     stage_done("untangle input", &work)?;
     if let (Some(b), true) = (boundary.as_ref(), options.project_surface) {
         progress.report("stem project", 0.0)?;
@@ -390,7 +424,6 @@ pub fn enhance_observed(
         stage_done("project", &work)?;
     }
 
-    let corners = corner_targets(&work, image);
     let fixed = vec![false; work.vertices.len()];
     let energy = FlipEnergy {
         valence: options.flip_valence_weight,
@@ -420,7 +453,7 @@ pub fn enhance_observed(
         progress.report("stem polish", 0.0)?;
         (work, report.polish) =
             remesh_keeping_corners(&work, image, report.edge_length, options.polish_iterations)?;
-        tolerated = crossing_triangle_pairs(&work);
+        tolerated = crossings_after_remesh(&work, &tolerated);
         stage_done("polish", &work)?;
     }
 
@@ -454,8 +487,26 @@ pub fn enhance_observed(
         stage_done("smooth", &work)?;
     }
 
-    report.untangle = untangle_stage(&mut work, &mut tolerated, targets, image, options, progress)?;
+    let corners = if tolerated.is_empty() {
+        Vec::new()
+    } else {
+        corner_targets(&work, image)
+    };
+    report.untangle = untangle_stage(
+        &mut work,
+        &mut tolerated,
+        targets,
+        &corners,
+        options,
+        progress,
+    )?;
     stage_done("untangle", &work)?;
+    invariants::check(&work).map_err(|e| {
+        Error::new(
+            ErrorKind::Algorithm,
+            format!("STEM left an invalid mesh: {}", e.message),
+        )
+    })?;
     let left = crossing_triangle_pairs(&work);
     if options.require_embedded && !left.is_empty() {
         return Err(not_embedded(&work, &left));
@@ -463,7 +514,7 @@ pub fn enhance_observed(
     report.crossing_triangle_pairs = left.len();
     report.triangles = work.triangles.len();
     report.vertices = work.vertices.len();
-    report.cells = work.topology().cell_labels.len();
+    report.cells = cell_count(&work);
     report.seconds = start.elapsed().as_secs_f64();
     progress.report("stem", 1.0)?;
     Ok((work, report))
@@ -519,7 +570,20 @@ fn remesh_keeping_corners(
         iterations,
         ..RemeshOptions::new(length)
     };
-    remesh(mesh, &image_corner_flags(mesh, image), &options)
+    remesh_checked_input(mesh, &image_corner_flags(mesh, image), &options)
+}
+
+/// The intersecting triangle pairs of `mesh` just remeshed from a mesh whose intersecting
+/// pairs were `before`: none when there were none (every remeshing operation is refused
+/// when it would make triangles cross, so a mesh without crossings stays without; the
+/// final check counts them again), otherwise all of them, found again (the remeshing
+/// renumbers the triangles).
+fn crossings_after_remesh(mesh: &TissueMesh, before: &[[u32; 2]]) -> Vec<[u32; 2]> {
+    if before.is_empty() {
+        Vec::new()
+    } else {
+        crossing_triangle_pairs(mesh)
+    }
 }
 
 /// Flags of the vertices that are mesh corners matching an image corner (they must not be
@@ -617,12 +681,14 @@ const RELAX_LEVELS: usize = 3;
 const UNTANGLE_CYCLES: usize = 3;
 
 /// One untangling stage: cycles of the relaxation of the tangled walls at growing levels
-/// and of the local smoothing rounds of [`untangle`] for what is left.
+/// and of the local smoothing rounds of [`untangle`] for what is left; `corners` are the
+/// mesh's corners matched to image corners ([`corner_targets`]). Nothing to do (and
+/// nothing computed) when no pair is tolerated.
 fn untangle_stage(
     mesh: &mut TissueMesh,
     tolerated: &mut Vec<[u32; 2]>,
     targets: Option<&dyn AttachTargets>,
-    image: Option<StemImage>,
+    corners: &[(u32, Vec3)],
     options: &StemOptions,
     progress: &Progress,
 ) -> Result<UntangleReport> {
@@ -631,11 +697,10 @@ fn untangle_stage(
         crossings_before: tolerated.len(),
         ..UntangleReport::default()
     };
-    if options.untangle_rounds == 0 {
+    if options.untangle_rounds == 0 || tolerated.is_empty() {
         report.crossings_after = tolerated.len();
         return Ok(report);
     }
-    let corners = corner_targets(mesh, image);
     // Untangling moves vertices only: one connectivity serves every cycle.
     let links = Connectivity::of(mesh);
     for _ in 0..UNTANGLE_CYCLES {
@@ -647,7 +712,7 @@ fn untangle_stage(
             mesh,
             &links,
             tolerated,
-            &corners,
+            corners,
             RELAX_LEVELS,
             RELAX_ITERATIONS,
             options.untangle_free_corners,
@@ -657,7 +722,7 @@ fn untangle_stage(
             &links,
             tolerated,
             targets.map(|t| (t, options.untangle_reach)),
-            &corners,
+            corners,
             options.untangle_rounds,
             progress,
         )?;

@@ -206,17 +206,30 @@ pub fn remesh(
     fixed: &[bool],
     options: &RemeshOptions,
 ) -> Result<(TissueMesh, RemeshReport)> {
-    let start = Instant::now();
-    options.validate()?;
-    if !fixed.is_empty() && fixed.len() != mesh.vertices.len() {
-        return Err(Error::invalid(format!(
-            "remesh: {} fixed flags for {} vertices",
-            fixed.len(),
-            mesh.vertices.len()
-        )));
-    }
+    check_arguments(mesh, fixed, options)?;
     crate::mesh::invariants::check(mesh)
         .map_err(|e| Error::invalid(format!("remesh: invalid input mesh: {}", e.message)))?;
+    let (out, report) = remesh_checked_input(mesh, fixed, options)?;
+    crate::mesh::invariants::check(&out).map_err(|e| {
+        Error::new(
+            ErrorKind::Algorithm,
+            format!("remesh: the output is invalid: {}", e.message),
+        )
+    })?;
+    Ok((out, report))
+}
+
+/// [`remesh`] of a mesh the caller has checked (a valid tissue mesh), whose output the
+/// caller checks: STEM checks its input once and its result once, not every stage (each
+/// check costs about a tenth of a second on 80,000 triangles). Errors: invalid options or
+/// a `fixed` slice of the wrong length (`InvalidArgument`).
+pub(crate) fn remesh_checked_input(
+    mesh: &TissueMesh,
+    fixed: &[bool],
+    options: &RemeshOptions,
+) -> Result<(TissueMesh, RemeshReport)> {
+    let start = Instant::now();
+    check_arguments(mesh, fixed, options)?;
     let mut report = RemeshReport::default();
     if mesh.triangles.is_empty() {
         report.fixed = fixed.to_vec();
@@ -239,12 +252,6 @@ pub fn remesh(
         );
     }
     let (out, out_fixed, origin) = work.to_mesh();
-    crate::mesh::invariants::check(&out).map_err(|e| {
-        Error::new(
-            ErrorKind::Algorithm,
-            format!("remesh: the output is invalid: {}", e.message),
-        )
-    })?;
     report.fixed = out_fixed;
     report.input_vertex = origin
         .into_iter()
@@ -252,6 +259,19 @@ pub fn remesh(
         .collect();
     report.seconds = start.elapsed().as_secs_f64();
     Ok((out, report))
+}
+
+/// The options valid and `fixed` empty or one flag per vertex.
+fn check_arguments(mesh: &TissueMesh, fixed: &[bool], options: &RemeshOptions) -> Result<()> {
+    options.validate()?;
+    if !fixed.is_empty() && fixed.len() != mesh.vertices.len() {
+        return Err(Error::invalid(format!(
+            "remesh: {} fixed flags for {} vertices",
+            fixed.len(),
+            mesh.vertices.len()
+        )));
+    }
+    Ok(())
 }
 
 fn params(options: &RemeshOptions) -> Params {
