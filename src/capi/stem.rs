@@ -30,7 +30,7 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_remesh_iterations",
-        "isotropic remeshing iterations, 0 for none (default 3)",
+        "isotropic remeshing iterations, 0 for none (default 2)",
     ),
     (
         "stem_project_surface",

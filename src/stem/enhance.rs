@@ -68,9 +68,9 @@ pub struct StemOptions {
     /// is longer than [`SPLIT_ABOVE`] times the target edge length (DRACO meshes), not to
     /// inputs already finer (an IDRA mesh from CGAL).
     pub split: bool,
-    /// Remeshing iterations (0: no remeshing). Default 3: on p194-t2 and seg_2_ok the
-    /// ten estimators after STEM are those of 5 iterations within 0.001, the first
-    /// iteration making most of the splits and collapses.
+    /// Remeshing iterations (0: no remeshing). Default 2: on p194-t2 and seg_2_ok the
+    /// ten estimators after STEM are those of 3 and 5 iterations within 0.001 (the first
+    /// iteration makes most of the splits and collapses, and the polish remeshes again).
     pub remesh_iterations: usize,
     /// Project the outer-wall vertices onto the image's tissue surface first.
     pub project_surface: bool,
@@ -117,7 +117,7 @@ impl Default for StemOptions {
             edge_length: None,
             triangles_per_cell: 150.0,
             split: true,
-            remesh_iterations: 3,
+            remesh_iterations: 2,
             project_surface: true,
             optimize: OptimizeOptions::default(),
             flip_passes: 0,
