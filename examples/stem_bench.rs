@@ -30,6 +30,7 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "remesh_iterations" => options.remesh_iterations = n(),
         "project_surface" => options.project_surface = value == "true",
         "iterations" => options.optimize.iterations = n(),
+        "attach_every" => options.optimize.attach_every = n(),
         "sigma" => options.optimize.sigma = f(),
         "attach_max_distance" => options.optimize.attach_max_distance = f(),
         "weight_taubin" => w.taubin = f(),

@@ -1402,11 +1402,11 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `stem_sigma_decay`, `stem_taubin_sigma`, `stem_weight_taubin`, `stem_weight_laplacian`,
  * `stem_weight_planarization`, `stem_weight_epidermis_planarization`,
  * `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
- * `stem_attach_max_distance`, `stem_guard_every`, `stem_flip_passes`, `stem_flip_valence_weight`,
- * `stem_polish_iterations`, `stem_smoothing_iterations`, `stem_untangle_rounds`,
- * `stem_untangle_reach`, `stem_untangle_free_corners`, `stem_require_embedded`, `stem_repair`
- * (see the README for their defaults and
- * meaning). An unknown key or a malformed value gives
+ * `stem_attach_max_distance`, `stem_guard_every`, `stem_attach_every`, `stem_flip_passes`,
+ * `stem_flip_valence_weight`, `stem_polish_iterations`, `stem_smoothing_iterations`,
+ * `stem_untangle_rounds`, `stem_untangle_reach`, `stem_untangle_free_corners`,
+ * `stem_require_embedded`, `stem_repair` (see the README for their defaults and meaning).
+ * An unknown key or a malformed value gives
  * `DRACOSTEM_STATUS_INVALID_ARGUMENT` and leaves the options unchanged.
  *
  * # Safety

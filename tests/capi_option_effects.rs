@@ -236,6 +236,8 @@ const STEM_CASES: &[Case] = &[
     ("stem_attach_max_distance", "0.05", &[]),
     // Guarding every pass instead of once at the end of the short run's 3 passes.
     ("stem_guard_every", "1", &[]),
+    // Querying the image targets every pass instead of every other one.
+    ("stem_attach_every", "1", &[]),
     ("stem_flip_passes", "2", &[]),
     (
         "stem_flip_valence_weight",

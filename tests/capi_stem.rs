@@ -169,6 +169,7 @@ fn every_stem_key_is_validated() {
         ("stem_attach_max_distance", "0"),
         ("stem_flip_passes", "1.5"),
         ("stem_guard_every", "0"),
+        ("stem_attach_every", "0"),
         ("stem_untangle_rounds", ""),
     ];
     for (key, value) in bad {
@@ -184,6 +185,7 @@ fn every_stem_key_is_validated() {
         ("stem_weight_image", "0"),
         ("stem_iterations", "5"),
         ("stem_guard_every", "1"),
+        ("stem_attach_every", "3"),
     ];
     for (key, value) in good {
         let (k, v) = (CString::new(key).unwrap(), CString::new(value).unwrap());

@@ -43,18 +43,22 @@ const FAMILIES: [&str; 10] = [
 
 /// DRACO-STEM runs of the 40 volumes that give an embedded mesh, as measured (the other
 /// DRACO meshes are refused as not untangled, or DRACO itself fails; 27 before the guard
-/// checked the optimization's moves in batches of passes, 28 with 3 remeshing iterations).
-const STEM_MESHES_MEASURED: usize = 29;
+/// checked the optimization's moves in batches of passes, 28 with 3 remeshing iterations,
+/// 29 with 2 and the image targets queried every pass, 28 queried every other pass: these
+/// tangled few-voxel tissues come out embedded or not at the margin).
+const STEM_MESHES_MEASURED: usize = 28;
 
 /// Of those, the meshes made from a DRACO mesh whose walls cross (all crossings removed),
 /// as measured (3 before `draco::position` placed bent cells inside themselves: one of
 /// those DRACO meshes has no crossing left, the STEM meshes and refusals are as many; 2
-/// before the batched guard, 3 with 3 remeshing iterations).
-const STEM_UNTANGLED_MEASURED: usize = 4;
+/// before the batched guard, 3 with 3 remeshing iterations, 4 with 2 and the image
+/// targets queried every pass, 3 every other pass).
+const STEM_UNTANGLED_MEASURED: usize = 3;
 
 /// DRACO-STEM runs refused as not untangled, as measured: at most that many (8 before the
-/// batched guard, 7 with 3 remeshing iterations).
-const STEM_REFUSED_MEASURED: usize = 6;
+/// batched guard, 7 with 3 remeshing iterations, 6 with 2 and the image targets queried
+/// every pass, 7 every other pass).
+const STEM_REFUSED_MEASURED: usize = 7;
 
 /// Seeds per family.
 const CASES_PER_FAMILY: u64 = 4;

@@ -86,6 +86,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "optimization passes whose moves the embedding guard checks together, at least 1 (default 7)",
     ),
     (
+        "stem_attach_every",
+        "optimization passes between fresh queries of the image targets, at least 1 (default 2; in between the wall targets slide with their vertices)",
+    ),
+    (
         "stem_flip_passes",
         "greedy edge-flip passes after each optimization pass, 0 for none (default 0: the polish remeshing flips)",
     ),
@@ -188,6 +192,14 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
             if stem.optimize.guard_every == 0 {
                 return Err(Failure::invalid(format!(
                     "option `{key}`: 0 passes per guarded batch (use 1 to check every pass)"
+                )));
+            }
+        }
+        "stem_attach_every" => {
+            stem.optimize.attach_every = count(key, value, 100_000)?;
+            if stem.optimize.attach_every == 0 {
+                return Err(Failure::invalid(format!(
+                    "option `{key}`: 0 passes between image queries (use 1 to query every pass)"
                 )));
             }
         }

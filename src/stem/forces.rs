@@ -101,6 +101,36 @@ pub fn fit_plane(triangles: impl Iterator<Item = [Vec3; 3]> + Clone) -> Option<P
         .then_some(Plane { origin, normal })
 }
 
+/// The image targets of one pass: for each vertex, its position and its target (`None`:
+/// no image target within reach, or a corner).
+///
+/// A query costs a few thousand instructions (nearest boundary sample, weighted plane or line
+/// fit around it), 70 % of the forces' time on p194-t2, so the optimization queries every
+/// vertex only every few passes ([`crate::stem::optimize::OptimizeOptions::attach_every`])
+/// and in between slides each wall vertex's last target along with the vertex: the
+/// target t₀ found from x₀ is the orthogonal projection of x₀ onto the fitted plane, whose
+/// normal is therefore n = (t₀ − x₀)/|t₀ − x₀|, and the target of x is t₀ plus the part of
+/// x − x₀ along that plane — the fitted plane's own projection of x (exactly so for a plane
+/// fit; a line or centroid fallback slides as if it were one). Junction vertices are
+/// queried every pass (a line's direction is not in its offset).
+#[derive(Debug, Clone, Default)]
+pub struct Attachment {
+    found: Vec<Option<(Vec3, Vec3)>>,
+}
+
+/// The target of `x` on the plane through `t0` orthogonal to `t0 − x0` (`t0` itself moved
+/// by `x − x0` when `x0` is on the target already).
+fn slide(x0: Vec3, t0: Vec3, x: Vec3) -> Vec3 {
+    let offset = sub(t0, x0);
+    let d = sub(x, x0);
+    let length = norm(offset);
+    if length <= 1e-12 {
+        return add(t0, d);
+    }
+    let n = scale(offset, 1.0 / length);
+    add(t0, sub(d, scale(n, dot(d, n))))
+}
+
 /// `v` shortened to at most `limit` long.
 fn clip(v: Vec3, limit: f64) -> Vec3 {
     let n = norm(v);
@@ -314,17 +344,46 @@ impl<'a> ForceField<'a> {
         }
     }
 
-    /// Image attachment of `v`: towards the image boundary of its two labels (wall vertex)
-    /// or the image junction line of its three labels (junction vertex).
-    fn attachment(&self, v: usize, targets: &dyn AttachTargets, max_distance: f64) -> Vec3 {
+    /// The image target of `v`: on the image boundary of its two labels (wall vertex) or
+    /// the image junction line of its three labels (junction vertex).
+    fn image_target(
+        &self,
+        v: usize,
+        targets: &dyn AttachTargets,
+        max_distance: f64,
+    ) -> Option<Vec3> {
         let x = self.mesh.vertices[v];
         let labels = self.topo.vertex_labels.row(v);
-        let target = match (self.skeleton.kind(v), labels) {
+        match (self.skeleton.kind(v), labels) {
             (VertexKind::Wall, &[a, b]) => targets.wall([a, b], x, max_distance),
             (VertexKind::Junction, &[a, b, c]) => targets.junction([a, b, c], x, max_distance),
             _ => None,
-        };
-        target.map_or([0.0; 3], |p| sub(p, x))
+        }
+    }
+
+    /// The image targets of every vertex for [`ForceField::total`]: queried afresh for
+    /// every vertex when `previous` is `None` or for junction vertices, otherwise, for a
+    /// wall vertex, the previous target slid along with the vertex (see [`Attachment`]).
+    pub fn attachment(
+        &self,
+        targets: &dyn AttachTargets,
+        max_distance: f64,
+        previous: Option<&Attachment>,
+    ) -> Attachment {
+        let x = &self.mesh.vertices;
+        let found = (0..x.len())
+            .into_par_iter()
+            .map(|v| {
+                let reuse = previous.filter(|_| self.skeleton.kind(v) == VertexKind::Wall);
+                match reuse {
+                    Some(p) => p.found[v].map(|(x0, t0)| (x[v], slide(x0, t0, x[v]))),
+                    None => self
+                        .image_target(v, targets, max_distance)
+                        .map(|t| (x[v], t)),
+                }
+            })
+            .collect();
+        Attachment { found }
     }
 
     /// The weighted sum of the terms at every vertex, `taubin` being [`ForceField::taubin`]
@@ -334,7 +393,7 @@ impl<'a> ForceField<'a> {
         weights: &ForceWeights,
         taubin: &[Vec3],
         fixed: &[bool],
-        targets: Option<(&dyn AttachTargets, f64)>,
+        attachment: Option<&Attachment>,
     ) -> Vec<Vec3> {
         (0..self.mesh.vertices.len())
             .into_par_iter()
@@ -359,9 +418,9 @@ impl<'a> ForceField<'a> {
                         f = add(f, scale(term, w));
                     }
                 }
-                if let Some((t, max_distance)) = targets {
+                if let Some(Some((x, t))) = attachment.map(|a| a.found[v]) {
                     if weights.image != 0.0 {
-                        f = add(f, scale(self.attachment(v, t, max_distance), weights.image));
+                        f = add(f, scale(sub(t, x), weights.image));
                     }
                 }
                 f
@@ -373,6 +432,7 @@ impl<'a> ForceField<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::vec::distance;
 
     #[test]
     fn plane_fit_recovers_a_tilted_plane() {
@@ -389,6 +449,17 @@ mod tests {
         let plane = fit_plane(tris.iter().copied()).unwrap();
         assert!((dot(plane.normal, n).abs() - 1.0).abs() < 1e-12);
         assert!(dot(sub(plane.origin, o), n).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_slid_target_is_the_projection_onto_the_plane_of_the_first() {
+        // x0 above the plane z = 1 projects to t0; any x slides to its own projection.
+        let (x0, t0) = ([0.3, -0.2, 1.7], [0.3, -0.2, 1.0]);
+        let x = [1.1, 0.4, 1.25];
+        let t = slide(x0, t0, x);
+        assert!(distance(t, [1.1, 0.4, 1.0]) < 1e-12, "{t:?}");
+        // A vertex already on its target moves its target with it.
+        assert!(distance(slide(t0, t0, x), x) < 1e-12);
     }
 
     #[test]

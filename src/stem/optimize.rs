@@ -20,7 +20,7 @@
 
 use std::time::Instant;
 
-use super::forces::{AttachTargets, ForceField, ForceWeights};
+use super::forces::{AttachTargets, Attachment, ForceField, ForceWeights};
 use super::guard::{GuardStats, apply_moves};
 use super::skeleton::Skeleton;
 use crate::Result;
@@ -47,6 +47,10 @@ pub struct OptimizeOptions {
     /// Passes whose moves the embedding guard checks together (≥ 1; 1 checks every pass).
     /// Default 7: three guarded batches in the reference's 21 passes.
     pub guard_every: usize,
+    /// The image targets are queried afresh every this many passes (≥ 1; 1: every pass),
+    /// and in between slid along with the wall vertices ([`super::forces::Attachment`]).
+    /// Default 2.
+    pub attach_every: usize,
 }
 
 impl Default for OptimizeOptions {
@@ -67,6 +71,7 @@ impl Default for OptimizeOptions {
             },
             attach_max_distance: 2.0,
             guard_every: 7,
+            attach_every: 2,
         }
     }
 }
@@ -125,6 +130,8 @@ pub fn optimize(
     let guard_every = options.guard_every.max(1);
     // The positions before the current batch of unguarded passes.
     let mut batch_start: Option<Vec<Vec3>> = None;
+    // The image targets of the last pass.
+    let mut attachment: Option<Attachment> = None;
     for pass in 0..passes {
         if let Err(e) = progress.report("stem optimize", pass as f64 / passes as f64) {
             // Cancelled inside a batch: back to its (embedded) start.
@@ -145,12 +152,12 @@ pub fn optimize(
         let forces = {
             let field = ForceField::new(mesh, &topo, &skeleton);
             let taubin = field.taubin(options.taubin_sigma);
-            field.total(
-                &weights,
-                &taubin,
-                &pinned,
-                targets.map(|t| (t, options.attach_max_distance)),
-            )
+            attachment = targets.filter(|_| weights.image != 0.0).map(|t| {
+                let fresh = pass % options.attach_every.max(1) == 0;
+                let previous = attachment.as_ref().filter(|_| !fresh);
+                field.attachment(t, options.attach_max_distance, previous)
+            });
+            field.total(&weights, &taubin, &pinned, attachment.as_ref())
         };
         let mut proposed: Vec<Vec3> = mesh
             .vertices
@@ -302,6 +309,29 @@ mod tests {
         )
         .unwrap();
         assert!(radius_error(&plain, 2.5) > 0.3);
+        // Querying the targets every third pass (sliding them in between) pulls it on too.
+        let mut sparse = icosphere(2.0, [0.0; 3], 3, 2);
+        let every_third = OptimizeOptions {
+            attach_every: 3,
+            ..options.clone()
+        };
+        optimize(
+            &mut sparse,
+            &fixed,
+            &[],
+            Some(&Sphere(2.5)),
+            &every_third,
+            &mut tolerated,
+            None,
+            &Progress::none(),
+        )
+        .unwrap();
+        assert_ne!(sparse.vertices, mesh.vertices);
+        let sparse_err = radius_error(&sparse, 2.5);
+        assert!(
+            sparse_err < 0.1,
+            "every third pass: max radius error {sparse_err}"
+        );
     }
 
     #[test]
@@ -369,6 +399,7 @@ mod tests {
             let mut tolerated = Vec::new();
             let options = OptimizeOptions {
                 guard_every: 7,
+                attach_every: 2,
                 ..OptimizeOptions::default()
             };
             let result = optimize(
