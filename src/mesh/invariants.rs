@@ -237,15 +237,7 @@ pub fn non_manifold_cells(mesh: &TissueMesh) -> Vec<u32> {
 /// Signed volume enclosed by each cell (labels sorted ascending):
 /// [`crate::mesh::properties::signed_cell_volume`] over its triangles.
 pub(crate) fn signed_cell_volumes(mesh: &TissueMesh) -> (Vec<u32>, Vec<f64>) {
-    let mut labels: Vec<u32> = mesh
-        .triangle_cells
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|&c| c != mesh.exterior)
-        .collect();
-    labels.sort_unstable();
-    labels.dedup();
+    let labels = mesh.cell_labels();
     let index = |c: u32| labels.binary_search(&c).ok().map(|i| i as u32);
     let sides = mesh
         .triangle_cells

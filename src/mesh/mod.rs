@@ -133,6 +133,21 @@ impl TissueMesh {
         }
     }
 
+    /// The labels of the mesh's cells (those of its triangles, the exterior aside), sorted
+    /// ascending, each once; cheaper than [`TissueMesh::topology`] when that is all.
+    pub fn cell_labels(&self) -> Vec<u32> {
+        let mut labels: Vec<u32> = self
+            .triangle_cells
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|&c| c != self.exterior)
+            .collect();
+        labels.sort_unstable();
+        labels.dedup();
+        labels
+    }
+
     /// Computes the derived topology (edges, junction lines, corners, per-cell lists...).
     pub fn topology(&self) -> Topology {
         Topology::new(self)

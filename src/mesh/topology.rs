@@ -124,11 +124,7 @@ impl Topology {
     }
 
     fn build_cells(&mut self, mesh: &TissueMesh) {
-        let ext = mesh.exterior;
-        let mut labels: Vec<u32> = mesh.triangle_cells.iter().flatten().copied().collect();
-        labels.retain(|&c| c != ext);
-        labels.sort_unstable();
-        labels.dedup();
+        let labels = mesh.cell_labels();
         let index = |c: u32| match labels.binary_search(&c) {
             Ok(i) => i as u32,
             Err(_) => EXTERIOR_INDEX,

@@ -201,23 +201,8 @@ pub fn automatic_edge_length(mesh: &TissueMesh, per_cell: f64) -> f64 {
             triangle_area(a, b, c) * sides as f64
         })
         .sum();
-    let topo = mesh.topology();
-    let cells = topo.cell_labels.len().max(1) as f64;
+    let cells = mesh.cell_labels().len().max(1) as f64;
     (surfaces / (per_cell * cells * REMESHED_TRIANGLE_AREA)).sqrt()
-}
-
-/// The number of cells of `mesh` (distinct labels of its triangles, the exterior aside).
-fn cell_count(mesh: &TissueMesh) -> usize {
-    let mut labels: Vec<u32> = mesh
-        .triangle_cells
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|&c| c != mesh.exterior)
-        .collect();
-    labels.sort_unstable();
-    labels.dedup();
-    labels.len()
 }
 
 /// The 1→4 split is applied when the mean edge is longer than this many target lengths.
@@ -514,7 +499,7 @@ pub fn enhance_observed(
     report.crossing_triangle_pairs = left.len();
     report.triangles = work.triangles.len();
     report.vertices = work.vertices.len();
-    report.cells = cell_count(&work);
+    report.cells = work.cell_labels().len();
     report.seconds = start.elapsed().as_secs_f64();
     progress.report("stem", 1.0)?;
     Ok((work, report))

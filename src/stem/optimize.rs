@@ -399,7 +399,6 @@ mod tests {
             let mut tolerated = Vec::new();
             let options = OptimizeOptions {
                 guard_every: 7,
-                attach_every: 2,
                 ..OptimizeOptions::default()
             };
             let result = optimize(

@@ -145,7 +145,7 @@ pub fn target_edge_length(mesh: &TissueMesh, triangles_per_cell: f64) -> f64 {
             0.5 * norm(triangle_cross(a, b, c))
         })
         .sum();
-    let cells = mesh.topology().cell_labels.len() as f64;
+    let cells = mesh.cell_labels().len() as f64;
     let per = 3f64.sqrt() / 4.0 * triangles_per_cell * cells;
     if per > 0.0 && area > 0.0 {
         (area / per).sqrt()
