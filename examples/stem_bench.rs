@@ -33,6 +33,8 @@ fn set(options: &mut StemOptions, key: &str, value: &str) {
         "attach_every" => options.optimize.attach_every = n(),
         "sigma" => options.optimize.sigma = f(),
         "attach_max_distance" => options.optimize.attach_max_distance = f(),
+        "attach_ray_distance" => options.optimize.attach_ray_distance = f(),
+        "project_ray_distance" => options.project_ray_distance = f(),
         "weight_taubin" => w.taubin = f(),
         "weight_laplacian" => w.laplacian = f(),
         "weight_planarization" => w.planarization = f(),
@@ -111,8 +113,17 @@ fn per_cell_accuracy(
         .collect();
     let loss_of = |&(a, l): &(f64, u32)| (1.0 - a) * volume_of(l);
     worst.sort_by(|a, b| loss_of(b).total_cmp(&loss_of(a)));
+    let mut mesh_volume = std::collections::BTreeMap::<u32, f64>::new();
+    for (t, pair) in mesh.triangles.iter().zip(&mesh.triangle_cells) {
+        let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
+        let det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        *mesh_volume.entry(pair[0]).or_default() += det / 6.0;
+        *mesh_volume.entry(pair[1]).or_default() -= det / 6.0;
+    }
     for &(a, l) in worst.iter().take(12) {
         let c = by_label[&l];
+        print!("      mesh volume {:.0} µm³;", mesh_volume[&l].abs());
         let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
         for (t, pair) in mesh.triangles.iter().zip(&mesh.triangle_cells) {
             if pair.contains(&l) {
@@ -231,6 +242,19 @@ fn main() {
                 get(Estimator::VertexValence),
                 get(Estimator::TriangleAreaDeviation),
             );
+            // STEM_BENCH_STAGES=DIR: each stage's mesh written to DIR/STAGE.ply, and its
+            // image accuracy printed.
+            if let Some(dir) = std::env::var_os("STEM_BENCH_STAGES") {
+                let q = compute_with_reference(m, &volume, reference, &QualityOptions::default())
+                    .unwrap();
+                println!(
+                    "  {stage:>20}: image accuracy {:.3}",
+                    q.get(Estimator::ImageAccuracy).unwrap_or(f64::NAN)
+                );
+                let path =
+                    std::path::Path::new(&dir).join(format!("{}.ply", stage.replace(' ', "_")));
+                dracostem::io::write(m, &path, dracostem::io::Format::Ply).unwrap();
+            }
         };
         let (mesh, r) = match enhance_observed(
             &draco,

@@ -1398,11 +1398,12 @@ dracostem_status dracostem_options_free(struct dracostem_options *options);
  * `carve_maximal_eccentricity` (in (0, 1], default 0.95), `corner_constraint`,
  * `surface_push` and `untangle` (true/false, default true), and the STEM keys
  * `stem_edge_length` (µm or "auto"), `stem_triangles_per_cell`, `stem_split`,
- * `stem_remesh_iterations`, `stem_project_surface`, `stem_iterations`, `stem_sigma`,
+ * `stem_remesh_iterations`, `stem_project_surface`, `stem_project_ray_distance`,
+ * `stem_iterations`, `stem_sigma`,
  * `stem_sigma_decay`, `stem_taubin_sigma`, `stem_weight_taubin`, `stem_weight_laplacian`,
  * `stem_weight_planarization`, `stem_weight_epidermis_planarization`,
  * `stem_weight_convexity`, `stem_weight_regularization`, `stem_weight_image`,
- * `stem_attach_max_distance`, `stem_guard_every`, `stem_attach_every`, `stem_flip_passes`,
+ * `stem_attach_max_distance`, `stem_attach_ray_distance`, `stem_guard_every`, `stem_attach_every`, `stem_flip_passes`,
  * `stem_flip_valence_weight`, `stem_polish_iterations`, `stem_smoothing_iterations`,
  * `stem_untangle_rounds`, `stem_untangle_reach`, `stem_untangle_free_corners`,
  * `stem_require_embedded`, `stem_repair` (see the README for their defaults and meaning).

@@ -234,6 +234,9 @@ const STEM_CASES: &[Case] = &[
     ("stem_weight_regularization", "3", &[]),
     ("stem_weight_image", "0", &[]),
     ("stem_attach_max_distance", "0.05", &[]),
+    // Nearest points only, for the outer walls too.
+    ("stem_attach_ray_distance", "0", &[]),
+    ("stem_project_ray_distance", "0", &[]),
     // Guarding every pass instead of once at the end of the short run's 3 passes.
     ("stem_guard_every", "1", &[]),
     // Querying the image targets every pass instead of every other one.

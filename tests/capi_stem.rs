@@ -167,6 +167,8 @@ fn every_stem_key_is_validated() {
         ("stem_weight_taubin", "-0.1"),
         ("stem_weight_image", "inf"),
         ("stem_attach_max_distance", "0"),
+        ("stem_attach_ray_distance", "-1"),
+        ("stem_project_ray_distance", "nan"),
         ("stem_flip_passes", "1.5"),
         ("stem_guard_every", "0"),
         ("stem_attach_every", "0"),
@@ -186,6 +188,8 @@ fn every_stem_key_is_validated() {
         ("stem_iterations", "5"),
         ("stem_guard_every", "1"),
         ("stem_attach_every", "3"),
+        ("stem_attach_ray_distance", "0"),
+        ("stem_project_ray_distance", "6.5"),
     ];
     for (key, value) in good {
         let (k, v) = (CString::new(key).unwrap(), CString::new(value).unwrap());

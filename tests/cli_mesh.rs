@@ -4,6 +4,7 @@
 //! `cli_quality.rs`, on the cube grid).
 
 mod cli_common;
+mod random_volumes;
 
 use cli_common::{SCORE_KEYS, check_mean_and_min, parse, run, run_ok, temp_dir};
 
@@ -205,19 +206,33 @@ fn mesh_json_reports_every_patch_cell_meshed() {
 }
 
 #[test]
-fn mesh_refuses_crossing_walls_unless_allowed() {
+fn mesh_untangles_the_unet_patch() {
     // The 3D U-Net patch: DRACO-Star's reconstruction of this tiled crop is tangled (191
-    // pairs); STEM untangles it (the relaxation with freed corners). With the reference's
-    // dual placement (--no-untangle) the tangle is worse and STEM cannot undo it.
+    // pairs); STEM untangles it (the relaxation with freed corners), and also with the
+    // reference's dual placement (--no-untangle), whose tangle is worse.
     let dir = temp_dir("mesh-crossings");
     let image = cli_common::data_dir().join("derived/sample_patch_label.inr.gz");
     let image = image.to_str().unwrap();
     let out = dir.join("patch.ply");
     let out = out.to_str().unwrap();
-    let json = parse(&run_ok(&["mesh", image, "-o", out, "--json"]));
-    assert_eq!(json.get("crossing_triangle_pairs").num(), 0.0);
-    std::fs::remove_file(out).unwrap();
-    let refused = run(&["mesh", image, "-o", out, "--no-untangle"]);
+    for placement in [&[][..], &["--no-untangle"]] {
+        let args = [&["mesh", image, "-o", out, "--json"][..], placement].concat();
+        let json = parse(&run_ok(&args));
+        assert_eq!(json.get("crossing_triangle_pairs").num(), 0.0, "{args:?}");
+    }
+}
+
+#[test]
+fn mesh_refuses_crossing_walls_unless_allowed() {
+    // A random tissue of cells a few voxels across (the property test's "voronoi" seed
+    // 0): its DRACO-Star mesh is tangled and STEM cannot untangle it.
+    let dir = temp_dir("mesh-refused");
+    let image = dir.join("voronoi-0.inr");
+    dracostem::image::inr::write_inr(&random_volumes::case("voronoi", 0), &image).unwrap();
+    let image = image.to_str().unwrap();
+    let out = dir.join("tissue.ply");
+    let out = out.to_str().unwrap();
+    let refused = run(&["mesh", image, "-o", out]);
     assert_eq!(refused.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(
@@ -233,7 +248,6 @@ fn mesh_refuses_crossing_walls_unless_allowed() {
         image,
         "-o",
         out,
-        "--no-untangle",
         "--allow-crossings",
         "--json",
     ]));

@@ -3,12 +3,15 @@
 //! crop cuts the tissue, the cells cut open there meet "the exterior" along the box in the
 //! mesh (DRACO closes them with it), but the image analysis has no corner there, so the
 //! optimization has no target and the dual vertices there no anchor. These corners are
-//! the image's own arrangement of the cells on the box faces, for DRACO only: the quality
-//! estimators keep the analysis corners. DRACO uses them to anchor the cells it attaches
-//! (`draco::pipeline::anchor_corners`) and for the exterior pairs of the box cells, neutral
-//! in the optimization's pair term (`draco::pipeline::image_pairs`). As optimization
-//! targets (4-tuples to match) they were measured and left out: on p194-t2 the cell
-//! 2-adjacency went from 0.933 to 0.931, on the ovule crop from 0.76 to 0.68.
+//! the image's own arrangement of the cells on the box faces, for the reconstruction only:
+//! the quality estimators keep the analysis corners. DRACO uses them to anchor the cells it
+//! attaches and its dual vertices (`draco::pipeline::anchor_corners`), and for the exterior
+//! pairs of the box cells, neutral in the optimization's pair term
+//! (`draco::pipeline::image_pairs`). As optimization targets (4-tuples to match) they were
+//! measured and left out: on p194-t2 the cell 2-adjacency went from 0.933 to 0.931, on the
+//! ovule crop from 0.76 to 0.68. As STEM corner targets too: p194-t2's image accuracy
+//! after STEM 0.895 → 0.897 only, and the 3D U-Net patch crop no longer untangled (8
+//! pairs left).
 
 use std::collections::BTreeMap;
 

@@ -36,6 +36,10 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
         "stem_project_surface",
         "project the outer walls onto the image's tissue surface first: true or false (default true)",
     ),
+    (
+        "stem_project_ray_distance",
+        "longest ray along its outward normal that takes an outer-wall vertex to its cell's surface in the projection, µm, 0 for nearest points only (default 10)",
+    ),
     ("stem_iterations", "optimization iterations (default 20)"),
     (
         "stem_sigma",
@@ -75,11 +79,15 @@ pub(crate) const STEM_OPTION_KEYS: &[(&str, &str)] = &[
     ),
     (
         "stem_weight_image",
-        "weight of the attachment to the image boundaries (default 0.5)",
+        "weight of the attachment to the image boundaries (default 1)",
     ),
     (
         "stem_attach_max_distance",
         "largest distance at which an image boundary attracts a vertex, µm (default 2)",
+    ),
+    (
+        "stem_attach_ray_distance",
+        "longest ray along its outward normal that gives an outer-wall vertex its image target in the optimization, µm, 0 for nearest points only (default 4)",
     ),
     (
         "stem_guard_every",
@@ -175,6 +183,7 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_split" => stem.split = boolean(key, value)?,
         "stem_remesh_iterations" => stem.remesh_iterations = count(key, value, 1000)?,
         "stem_project_surface" => stem.project_surface = boolean(key, value)?,
+        "stem_project_ray_distance" => stem.project_ray_distance = real(key, value, 0.0, 1e6)?,
         "stem_iterations" => stem.optimize.iterations = count(key, value, 100_000)?,
         "stem_sigma" => stem.optimize.sigma = positive(key, value)?,
         "stem_sigma_decay" => stem.optimize.sigma_decay = real(key, value, f64::MIN_POSITIVE, 1.0)?,
@@ -187,6 +196,9 @@ pub(crate) fn set_stem_option(stem: &mut StemOptions, key: &str, value: &str) ->
         "stem_weight_regularization" => w.regularization = weight(value)?,
         "stem_weight_image" => w.image = weight(value)?,
         "stem_attach_max_distance" => stem.optimize.attach_max_distance = positive(key, value)?,
+        "stem_attach_ray_distance" => {
+            stem.optimize.attach_ray_distance = real(key, value, 0.0, 1e6)?
+        }
         "stem_guard_every" => {
             stem.optimize.guard_every = count(key, value, 100_000)?;
             if stem.optimize.guard_every == 0 {

@@ -16,7 +16,12 @@
 //!   ½·(1 − tanh(2·(d − 5)))·d, the reference's sigmoid around 5 µm (here measured on the
 //!   image instead of a marching-cubes surface);
 //! - cell-corner constraint: a dual vertex whose cells (the exterior as the background
-//!   label) form an image corner 4-tuple is moved to the image corner position.
+//!   label) form an image corner 4-tuple is moved to the image corner position. The corners
+//!   are the analysis corners and the box corners (`analysis::box_corners`, given by
+//!   `draco::pipeline::anchor_corners`): where the image box cuts the tissue, the exterior
+//!   dual vertices of the cut cells go to the box face, so that the cells reach it instead
+//!   of closing where the surface push leaves them (p194-t2, cut by its top stack face:
+//!   DRACO-Star image accuracy 0.804 → 0.814, crossing triangle pairs 70 → 16).
 //!
 //! Star centres: every interface is star-triangulated about the mean of its vertices, except
 //! the outer wall of a cell that this would turn inside out. The outer wall of cell c is the

@@ -311,11 +311,11 @@ pub fn attach_cells_of(
     Ok((attached, report.attached))
 }
 
-/// The corners that anchor the cells left out of a complex (`draco::attach`): the image
-/// corners of `input` and its box corners ([`box_corners`]: 3 cells meeting where the image
-/// box cuts the tissue, the outside standing for the exterior), so that a cell cut by the
-/// box with no inner corner is attached at the box, where the mesh closes it with the
-/// exterior.
+/// The corners that anchor the cells left out of a complex (`draco::attach`) and the dual
+/// vertices (the cell-corner constraint of `draco::dual`): the image corners of `input` and
+/// its box corners ([`box_corners`]: 3 cells meeting where the image box cuts the tissue,
+/// the outside standing for the exterior), so that a cell cut by the box with no inner
+/// corner is attached at the box, and the cut cells are closed on the box face.
 pub fn anchor_corners(input: DracoInput) -> Vec<Corner> {
     let mut anchors = input.corners.to_vec();
     anchors.extend(box_corners(input.volume, input.corners));
@@ -457,7 +457,7 @@ fn dual_mesh_timed(
 ) -> Result<(DualComplex, TissueMesh)> {
     progress.report("dualize", 0.0)?;
     let dual = timed(&mut timings.dual, || {
-        dualize(complex, input.volume, input.corners, &options.dual)
+        dualize(complex, input.volume, &anchor_corners(input), &options.dual)
     })?;
     let mesh = triangulated(&dual, options, progress, timings)?;
     Ok((dual, mesh))

@@ -28,12 +28,13 @@ use std::time::Instant;
 
 use super::flip::{FlipEnergy, flip_edges};
 use super::forces::{AttachTargets, ForceWeights};
-use super::guard::{GuardStats, apply_moves};
+use super::guard::GuardStats;
 use super::image_target::{BoundaryOptions, ImageBoundary};
 use super::optimize::{OptimizeOptions, OptimizeReport, optimize};
 use super::remesh::{RemeshOptions, RemeshReport, remesh_checked_input};
 use super::skeleton::{Skeleton, VertexKind};
 use super::split::split_triangles;
+use super::surface::{ImageTargets, project_onto_surface};
 pub use super::untangle::UntangleReport;
 use super::untangle::{Connectivity, RELAX_ITERATIONS, relax_tangled_walls, untangle, wall_key};
 use crate::analysis::Corner;
@@ -74,6 +75,12 @@ pub struct StemOptions {
     pub remesh_iterations: usize,
     /// Project the outer-wall vertices onto the image's tissue surface first.
     pub project_surface: bool,
+    /// Longest ray (µm) along which the projection moves an outer-wall vertex to its
+    /// cell's surface (`stem::surface`; 0: nearest points only, within
+    /// [`OptimizeOptions::attach_max_distance`]). Default 10 µm, the reach of the DRACO
+    /// dual's surface push: bulging epidermal cells and the box faces cutting the tissue
+    /// lie up to ~8 µm beyond the DRACO walls on the shared meristems.
+    pub project_ray_distance: f64,
     /// The optimization loop (iterations, step, weights, attachment distance).
     pub optimize: OptimizeOptions,
     /// Greedy flip passes after each optimization pass (0: none, the polish remeshing flips
@@ -119,6 +126,7 @@ impl Default for StemOptions {
             split: true,
             remesh_iterations: 2,
             project_surface: true,
+            project_ray_distance: 10.0,
             optimize: OptimizeOptions::default(),
             flip_passes: 0,
             flip_valence_weight: 0.65,
@@ -237,6 +245,15 @@ fn validate(options: &StemOptions) -> Result<()> {
             )))
         }
     };
+    let non_negative = |name: &str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(Error::invalid(format!(
+                "STEM option {name} must be a finite number ≥ 0, got {v}"
+            )))
+        }
+    };
     if let Some(l) = options.edge_length {
         positive("edge_length", l)?;
     }
@@ -244,6 +261,8 @@ fn validate(options: &StemOptions) -> Result<()> {
     positive("sigma", options.optimize.sigma)?;
     positive("taubin_sigma", options.optimize.taubin_sigma)?;
     positive("attach_max_distance", options.optimize.attach_max_distance)?;
+    non_negative("project_ray_distance", options.project_ray_distance)?;
+    non_negative("attach_ray_distance", options.optimize.attach_ray_distance)?;
     positive("untangle_reach", options.untangle_reach)?;
     let d = options.optimize.sigma_decay;
     if !(d.is_finite() && d > 0.0 && d <= 1.0) {
@@ -383,7 +402,14 @@ pub fn enhance_observed(
         report.attach = (b.stats().faces as usize, seconds);
         b
     });
-    let targets: Option<&dyn AttachTargets> = boundary.as_ref().map(|b| b as &dyn AttachTargets);
+    let image_targets = boundary.as_ref().zip(image).map(|(b, img)| ImageTargets {
+        boundary: b,
+        volume: img.volume,
+        ray_distance: options.optimize.attach_ray_distance,
+        fit_distance: options.optimize.attach_max_distance,
+    });
+    let targets: Option<&dyn AttachTargets> =
+        image_targets.as_ref().map(|b| b as &dyn AttachTargets);
     if let Some(remeshed) = remeshed {
         (work, report.remesh) = remeshed?;
         tolerated = crossings_after_remesh(&work, &tolerated);
@@ -401,10 +427,16 @@ pub fn enhance_observed(
         progress,
     )?;
     stage_done("untangle input", &work)?;
-    if let (Some(b), true) = (boundary.as_ref(), options.project_surface) {
+    if let (Some(b), true) = (image_targets.as_ref(), options.project_surface) {
         progress.report("stem project", 0.0)?;
         let t = Instant::now();
-        let stats = project_onto_surface(&mut work, b, options, &mut tolerated);
+        let stats = project_onto_surface(
+            &mut work,
+            b,
+            options.project_ray_distance,
+            options.optimize.attach_max_distance,
+            &mut tolerated,
+        );
         report.project = (stats, t.elapsed().as_secs_f64());
         stage_done("project", &work)?;
     }
@@ -623,38 +655,6 @@ fn corner_targets(mesh: &TissueMesh, image: Option<StemImage>) -> Vec<(u32, Vec3
     }
     out.sort_by_key(|c| c.0);
     out
-}
-
-/// Moves the outer vertices (those touching the exterior) onto the tissue surface: wall
-/// vertices to the boundary of their cell with the background, surface-junction vertices
-/// to the image's junction line of their two cells and the background; guarded.
-fn project_onto_surface(
-    mesh: &mut TissueMesh,
-    boundary: &ImageBoundary,
-    options: &StemOptions,
-    tolerated: &mut Vec<[u32; 2]>,
-) -> GuardStats {
-    let topo = mesh.topology();
-    let skeleton = Skeleton::new(mesh, &topo, None);
-    let max = options.optimize.attach_max_distance;
-    let proposed: Vec<Vec3> = (0..mesh.vertices.len())
-        .map(|v| {
-            let x = mesh.vertices[v];
-            if !topo.epidermal_vertices[v] {
-                return x;
-            }
-            let labels = topo.vertex_labels.row(v);
-            let target = match (skeleton.kind(v), labels) {
-                (VertexKind::Wall, &[a, b]) => boundary
-                    .wall_target([a, b], x, max)
-                    .or_else(|| boundary.surface_target(x, max)),
-                (VertexKind::Junction, &[a, b, c]) => boundary.junction_target([a, b, c], x, max),
-                _ => None,
-            };
-            target.unwrap_or(x)
-        })
-        .collect();
-    apply_moves(mesh, &topo.vertex_triangles, &proposed, tolerated)
 }
 
 /// Levels of [`relax_tangled_walls`] tried by an untangling stage (0: the tangled walls;

@@ -12,6 +12,7 @@ pub mod optimize;
 pub mod remesh;
 pub mod skeleton;
 pub mod split;
+pub mod surface;
 pub mod untangle;
 
 pub use enhance::{StemImage, StemOptions, StemReport, enhance, enhance_observed};

@@ -44,6 +44,12 @@ pub struct OptimizeOptions {
     pub weights: ForceWeights,
     /// Largest distance (µm) at which an image target attracts a vertex.
     pub attach_max_distance: f64,
+    /// Longest ray (µm) along its outward normal to its cell's surface that gives an
+    /// outer-wall vertex its image target (`stem::surface::ImageTargets`; 0 or no ray hit:
+    /// the nearest point within `attach_max_distance`). Default 4 µm: seg_2_ok's image
+    /// accuracy 0.920 → 0.925 after a projection along rays of 10 µm; 10 µm gives the same
+    /// for 20 % more optimization time.
+    pub attach_ray_distance: f64,
     /// Passes whose moves the embedding guard checks together (≥ 1; 1 checks every pass).
     /// Default 7: three guarded batches in the reference's 21 passes.
     pub guard_every: usize,
@@ -67,9 +73,10 @@ impl Default for OptimizeOptions {
                 epidermis_planarization: 0.05,
                 convexity: 0.06,
                 regularization: 0.01,
-                image: 0.5,
+                image: 1.0,
             },
             attach_max_distance: 2.0,
+            attach_ray_distance: 4.0,
             guard_every: 7,
             attach_every: 2,
         }
