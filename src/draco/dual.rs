@@ -664,6 +664,15 @@ fn push_to_surface(mask: &TissueMask, x: Vec3, n: Vec3, options: &DualOptions) -
 /// their safe positions: halfway each round they are involved in a crossing, all the way
 /// after [`UNTANGLE_HALVINGS`] rounds, for at most [`UNTANGLE_ROUNDS`] rounds. Returns the
 /// number of vertices moved.
+///
+/// Each round checks the star soup ([`star_soup`]: every interface star-triangulated about
+/// its current centre) for crossing triangle pairs: the first round the whole soup, each
+/// later round only the triangles with a vertex moved since the round before (a dual
+/// vertex moved, or the star centre of its interface: the vertex mean of a polygon with a
+/// moved vertex, or an apex newly set by [`DualShape::centre_bent_walls`]) against all the
+/// others; the crossings between unmoved triangles are kept, the exact test depending on
+/// the positions only ([`updated_crossings`]), so each round sees the same crossings as a
+/// check of the whole soup.
 fn untangle(
     positions: &mut [Vec3],
     safe: &[Vec3],
@@ -671,18 +680,15 @@ fn untangle(
     apexes: &[Option<Vec3>],
 ) -> usize {
     let mut moves = vec![0u8; positions.len()];
-    for _ in 0..UNTANGLE_ROUNDS {
-        let soup = star_soup(positions, shape);
-        let crossings = crate::mesh::intersections::crossing_triangle_pairs(&soup);
-        let mut involved: Vec<usize> = crossings
-            .iter()
-            .flatten()
-            .flat_map(|&t| soup.triangles[t as usize])
-            .map(|v| v as usize)
-            .filter(|&v| v < positions.len() && positions[v] != safe[v])
-            .collect();
-        involved.sort_unstable();
-        involved.dedup();
+    let mut soup = star_soup(positions, shape);
+    let mut crossings = crate::mesh::intersections::crossing_triangle_pairs(&soup);
+    for round in 0..UNTANGLE_ROUNDS {
+        if round > 0 {
+            let next = star_soup(positions, shape);
+            crossings = updated_crossings(&soup, &next, &crossings);
+            soup = next;
+        }
+        let involved = untangle_candidates(&soup, &crossings, positions, safe);
         if involved.is_empty() {
             break;
         }
@@ -697,6 +703,62 @@ fn untangle(
         shape.centre_bent_walls(positions, apexes);
     }
     moves.iter().filter(|&&m| m > 0).count()
+}
+
+/// The dual vertices (sorted, unique) of the triangles of `crossings` in `soup` that are
+/// not yet at their safe position (the star centres, after the dual vertices, left out).
+fn untangle_candidates(
+    soup: &crate::mesh::TissueMesh,
+    crossings: &[[u32; 2]],
+    positions: &[Vec3],
+    safe: &[Vec3],
+) -> Vec<usize> {
+    let mut involved: Vec<usize> = crossings
+        .iter()
+        .flatten()
+        .flat_map(|&t| soup.triangles[t as usize])
+        .map(|v| v as usize)
+        .filter(|&v| v < positions.len() && positions[v] != safe[v])
+        .collect();
+    involved.sort_unstable();
+    involved.dedup();
+    involved
+}
+
+/// The crossing triangle pairs of soup `next` (sorted), given those of soup `old`, the
+/// same triangles at other vertex positions: the old pairs of two triangles whose vertices
+/// kept their positions, and the pairs involving the others, checked again (the exact
+/// test depends on the positions only, so this is the whole check's result).
+fn updated_crossings(
+    old: &crate::mesh::TissueMesh,
+    next: &crate::mesh::TissueMesh,
+    crossings: &[[u32; 2]],
+) -> Vec<[u32; 2]> {
+    let moved: Vec<bool> = old
+        .vertices
+        .par_iter()
+        .zip(&next.vertices)
+        .map(|(p, q)| p.map(f64::to_bits) != q.map(f64::to_bits))
+        .collect();
+    let changed: Vec<bool> = next
+        .triangles
+        .par_iter()
+        .map(|t| t.iter().any(|&v| moved[v as usize]))
+        .collect();
+    let touched: Vec<u32> = (0..next.triangles.len() as u32)
+        .filter(|&t| changed[t as usize])
+        .collect();
+    let mut pairs: Vec<[u32; 2]> = crossings
+        .iter()
+        .copied()
+        .filter(|p| p.iter().all(|&t| !changed[t as usize]))
+        .collect();
+    pairs.extend(crate::mesh::intersections::crossings_involving(
+        next, &touched,
+    ));
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }
 
 /// Rounds of [`untangle`].
