@@ -55,7 +55,10 @@ fn assert_adjacency(relative: &str, tissue: &Tissue, out: &DracoOutput, wanted: 
     );
 }
 
-fn check(relative: &str, stated_hardness: f64, meshed_cells: usize, wanted: &Adjacency) {
+/// Voronoi-Star and DRACO-Star on `relative`: the plain Delaunay hardness is as stated,
+/// the cells meshed are `meshed_cells` (Voronoi, DRACO), DRACO reaches `wanted` and beats
+/// Voronoi's cell 2-adjacency.
+fn check(relative: &str, stated_hardness: f64, meshed_cells: [usize; 2], wanted: &Adjacency) {
     let tissue = tissue(relative);
     let hardness = delaunay_hardness(&tissue);
     assert!(
@@ -63,7 +66,10 @@ fn check(relative: &str, stated_hardness: f64, meshed_cells: usize, wanted: &Adj
         "{relative}: plain Delaunay {hardness:.4}, stated {stated_hardness}"
     );
     let mut jaccard = Vec::new();
-    for method in [Method::Voronoi, Method::Draco] {
+    for (method, cells) in [Method::Voronoi, Method::Draco]
+        .into_iter()
+        .zip(meshed_cells)
+    {
         let options = DracoOptions {
             method,
             ..DracoOptions::default()
@@ -71,7 +77,7 @@ fn check(relative: &str, stated_hardness: f64, meshed_cells: usize, wanted: &Adj
         let out = reconstruct(tissue.input(), &options, &Progress::none()).unwrap();
         assert_mesh_valid(&out.mesh);
         let meshed = assert_every_anchored_cell_meshed(relative, &tissue, &out);
-        assert_eq!(meshed, meshed_cells, "{relative} {method:?}");
+        assert_eq!(meshed, cells, "{relative} {method:?}");
         jaccard.push(cell_2_adjacency(&out.mesh, &tissue.adjacency.corners));
         if method == Method::Draco {
             assert_adjacency(relative, &tissue, &out, wanted);
@@ -93,7 +99,7 @@ fn seg_2_ok_draco_beats_voronoi() {
     check(
         "vplants/mars_alt_test/seg_2_ok.inr.gz",
         0.74,
-        581,
+        [581, 581],
         &Adjacency {
             two: 0.98,
             recall: 0.993,
@@ -106,13 +112,17 @@ fn p194_t2_draco_beats_voronoi() {
     check(
         "vplants/tissue_data/p194-t2_imgSeg_SegExp_CellShapeCorr.inr.gz",
         0.68,
-        // Before the attachment of left-out cells: 965; cell 311 has no corner.
-        973,
-        // Cell 2-adjacency 0.9457, wall recall 0.9890 (cells placed inside their voxels:
-        // before, 0.9445 and 0.9871; before the pair term: 0.927, 0.980).
+        // DRACO: every cell (before the attachment of left-out cells 965, before the near
+        // corners 973: cell 311 has no corner, now anchored by its near corner
+        // 1-244-311-945). Voronoi: cell 311 listed, no boundary triangle faces it.
+        [973, 974],
+        // Cell 2-adjacency 0.9450, wall recall 0.9894 (before the near corners: 0.9457 and
+        // 0.9890, the 4-tuples of cell 311, which the analysis has none of, now count as
+        // extra; cells placed inside their voxels: before, 0.9445 and 0.9871; before the
+        // pair term: 0.927, 0.980).
         &Adjacency {
-            two: 0.9455,
-            recall: 0.9885,
+            two: 0.9445,
+            recall: 0.9890,
         },
     );
 }

@@ -59,6 +59,7 @@ mod box_corners;
 mod components;
 pub(crate) mod hash;
 mod layers;
+mod near_corners;
 mod sample;
 mod scan;
 
@@ -66,6 +67,7 @@ mod scan;
 mod tests;
 
 pub use box_corners::box_corners;
+pub use near_corners::near_corners;
 
 use crate::image::{LabelData, LabelVolume};
 use crate::progress::Progress;

@@ -21,6 +21,7 @@
 //! not Delaunay in µm; here the factor is [`DracoOptions::delaunay_z_scale`], default 1
 //! (plain Delaunay in µm); positions always stay in µm.
 
+use std::collections::HashSet;
 use std::time::{Duration, Instant};
 
 use super::AdjacencyComplex;
@@ -35,7 +36,7 @@ use super::sheet::{
     grow_sheet, is_sheet, optimize_sheet,
 };
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall, box_corners};
+use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall, box_corners, near_corners};
 use crate::complex::orient3d;
 use crate::geometry::delaunay::delaunay_3d;
 use crate::geometry::vec::{Vec3, norm, triangle_cross};
@@ -315,10 +316,24 @@ pub fn attach_cells_of(
 /// vertices (the cell-corner constraint of `draco::dual`): the image corners of `input` and
 /// its box corners ([`box_corners`]: 3 cells meeting where the image box cuts the tissue,
 /// the outside standing for the exterior), so that a cell cut by the box with no inner
-/// corner is attached at the box, and the cut cells are closed on the box face.
+/// corner is attached at the box, and the cut cells are closed on the box face; and for
+/// the cells with walls and still no corner, their near corners ([`near_corners`]: four
+/// labels within a few voxels).
 pub fn anchor_corners(input: DracoInput) -> Vec<Corner> {
     let mut anchors = input.corners.to_vec();
     anchors.extend(box_corners(input.volume, input.corners));
+    let background = input.volume.background();
+    let anchored: HashSet<u32> = anchors.iter().flat_map(|c| c.labels).collect();
+    let mut unanchored: Vec<u32> = input
+        .walls
+        .iter()
+        .filter(|w| w.labels[0] != w.labels[1])
+        .flat_map(|w| w.labels)
+        .filter(|&l| l != background && !anchored.contains(&l))
+        .collect();
+    unanchored.sort_unstable();
+    unanchored.dedup();
+    anchors.extend(near_corners(input.volume, &unanchored));
     anchors
 }
 
