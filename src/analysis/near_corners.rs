@@ -56,20 +56,11 @@ pub fn near_corners(volume: &LabelVolume, labels: &[u32]) -> Vec<Corner> {
 
 /// The voxels of each cell of `wanted`, in scan order.
 fn cell_voxels(volume: &LabelVolume, wanted: &BTreeSet<u32>) -> BTreeMap<u32, Vec<[i64; 3]>> {
-    let [nx, ny, nz] = volume.shape();
+    let wanted: Vec<u32> = wanted.iter().copied().collect();
     let mut voxels: BTreeMap<u32, Vec<[i64; 3]>> = BTreeMap::new();
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let l = volume.label(i, j, k);
-                if wanted.contains(&l) {
-                    voxels
-                        .entry(l)
-                        .or_default()
-                        .push([i as i64, j as i64, k as i64]);
-                }
-            }
-        }
+    for (index, label) in volume.voxels_labelled(&wanted) {
+        let v = volume.voxel_of(index);
+        voxels.entry(label).or_default().push(v.map(|x| x as i64));
     }
     voxels
 }

@@ -54,28 +54,17 @@ pub fn cells_placed_inside<'a>(
         return Cow::Borrowed(cells);
     }
     moved.sort_unstable_by_key(|m| m.0);
-    let [nx, ny, nz] = volume.shape();
-    let data = volume.data();
-    let (low, high) = (moved[0].0, moved[moved.len() - 1].0);
-    let mut index = 0;
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let l = data.get(index);
-                index += 1;
-                if l < low || l > high {
-                    continue;
-                }
-                let Ok(m) = moved.binary_search_by_key(&l, |m| m.0) else {
-                    continue;
-                };
-                let p = volume.position(i, j, k);
-                let d = distance(p, moved[m].1);
-                if d < moved[m].2 {
-                    moved[m].2 = d;
-                    moved[m].3 = p;
-                }
-            }
+    let labels: Vec<u32> = moved.iter().map(|m| m.0).collect();
+    for (index, l) in volume.voxels_labelled(&labels) {
+        let Ok(m) = labels.binary_search(&l) else {
+            continue;
+        };
+        let [i, j, k] = volume.voxel_of(index);
+        let p = volume.position(i, j, k);
+        let d = distance(p, moved[m].1);
+        if d < moved[m].2 {
+            moved[m].2 = d;
+            moved[m].3 = p;
         }
     }
     let mut placed = cells.to_vec();

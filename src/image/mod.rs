@@ -232,6 +232,22 @@ impl LabelVolume {
         self.data.get(self.index(i, j, k))
     }
 
+    /// The voxel (i, j, k) of linear index `index`.
+    pub fn voxel_of(&self, index: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.shape;
+        [index % nx, (index / nx) % ny, index / (nx * ny)]
+    }
+
+    /// The (linear index, label) of every voxel whose label is one of `wanted` (sorted
+    /// ascending), in index order: one parallel pass over the samples.
+    pub fn voxels_labelled(&self, wanted: &[u32]) -> Vec<(usize, u32)> {
+        match &self.data {
+            LabelData::U8(v) => indices_labelled(v, wanted),
+            LabelData::U16(v) => indices_labelled(v, wanted),
+            LabelData::U32(v) => indices_labelled(v, wanted),
+        }
+    }
+
     /// Position (µm) of the centre of voxel (i, j, k).
     pub fn position(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
         [
@@ -417,6 +433,39 @@ pub fn voxel_count(shape: [usize; 3]) -> Result<usize> {
         })
 }
 
+/// The (index, label) of the samples of `data` whose label is one of `wanted` (sorted), in
+/// index order; a table indexed by label answers the membership (wanted labels up to
+/// 2^20), a binary search beyond.
+fn indices_labelled<T: Copy + Into<u32> + Sync>(data: &[T], wanted: &[u32]) -> Vec<(usize, u32)> {
+    const CHUNK: usize = 1 << 16;
+    const TABLE_LIMIT: u32 = 1 << 20;
+    let Some(&max) = wanted.last() else {
+        return Vec::new();
+    };
+    let table: Vec<bool> = if max < TABLE_LIMIT {
+        let mut t = vec![false; max as usize + 1];
+        for &l in wanted {
+            t[l as usize] = true;
+        }
+        t
+    } else {
+        Vec::new()
+    };
+    let is_wanted = |l: u32| match table.get(l as usize) {
+        Some(&w) => w,
+        None => l <= max && table.is_empty() && wanted.binary_search(&l).is_ok(),
+    };
+    data.par_chunks(CHUNK)
+        .enumerate()
+        .flat_map_iter(|(c, chunk)| {
+            chunk.iter().enumerate().filter_map(move |(i, &l)| {
+                let l: u32 = l.into();
+                is_wanted(l).then_some((c * CHUNK + i, l))
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::file::test_util::TempFile;
@@ -539,5 +588,26 @@ mod tests {
             load(&missing.0, &LoadOptions::default()).unwrap_err().kind,
             ErrorKind::FileNotFound
         );
+    }
+
+    #[test]
+    fn voxels_labelled_lists_the_wanted_labels_in_index_order() {
+        let data: Vec<u32> = (0..200_000u32)
+            .map(|i| [1, 7, 3, 2_000_000][i as usize % 4])
+            .collect();
+        let volume = LabelVolume::new([100, 100, 20], [1.0; 3], 1, LabelData::U32(data)).unwrap();
+        // The table path (labels below 2^20) and the binary search (a label above).
+        for wanted in [vec![3, 7], vec![3, 2_000_000]] {
+            let found = volume.voxels_labelled(&wanted);
+            assert_eq!(found.len(), 100_000);
+            assert!(found.windows(2).all(|w| w[0].0 < w[1].0));
+            assert!(
+                found
+                    .iter()
+                    .all(|&(i, l)| volume.data().get(i) == l && wanted.contains(&l))
+            );
+        }
+        assert!(volume.voxels_labelled(&[]).is_empty());
+        assert_eq!(volume.voxel_of(volume.index(3, 4, 5)), [3, 4, 5]);
     }
 }
