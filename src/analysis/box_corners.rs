@@ -25,13 +25,7 @@ pub fn box_corners(volume: &LabelVolume, corners: &[Corner]) -> Vec<Corner> {
     let shape = volume.shape().map(|n| n as i64);
     let bg = volume.background();
     let vs = volume.voxel_size();
-    let label = |p: [i64; 3]| -> u32 {
-        if (0..3).any(|a| p[a] < 0 || p[a] >= shape[a]) {
-            bg
-        } else {
-            volume.label(p[0] as usize, p[1] as usize, p[2] as usize)
-        }
-    };
+    let label = |p: [i64; 3]| volume.label_or_background(p);
     let straddles = |a: usize, x: i64| x == -1 || x == shape[a] - 1;
     let mut sums: BTreeMap<[u32; 4], ([f64; 3], u32)> = BTreeMap::new();
     for a in 0..3 {

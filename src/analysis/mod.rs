@@ -33,6 +33,20 @@ pub struct Wall {
     pub area: f64,
 }
 
+/// The cells (labels other than `background`) with a wall to another label in `walls`,
+/// sorted ascending, each once.
+pub fn walled_labels(walls: &[Wall], background: u32) -> Vec<u32> {
+    let mut walled: Vec<u32> = walls
+        .iter()
+        .filter(|w| w.labels[0] != w.labels[1])
+        .flat_map(|w| w.labels)
+        .filter(|&l| l != background)
+        .collect();
+    walled.sort_unstable();
+    walled.dedup();
+    walled
+}
+
 /// A junction line sample: 3 labels meeting in 2×2×2 voxel cubes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Junction {

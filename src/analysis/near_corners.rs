@@ -9,7 +9,7 @@
 //! corners (`draco::pipeline::anchor_corners`): the quality estimators keep the analysis
 //! corners.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 use super::Corner;
 use crate::image::LabelVolume;
@@ -22,7 +22,9 @@ const MAX_RADIUS: i64 = 2;
 /// exactly four labels, each at the mean centre of its windows (µm). A cell with no such
 /// window within [`MAX_RADIUS`] gets none.
 pub fn near_corners(volume: &LabelVolume, labels: &[u32]) -> Vec<Corner> {
-    let wanted: BTreeSet<u32> = labels.iter().copied().collect();
+    let mut wanted = labels.to_vec();
+    wanted.sort_unstable();
+    wanted.dedup();
     if wanted.is_empty() {
         return Vec::new();
     }
@@ -54,11 +56,10 @@ pub fn near_corners(volume: &LabelVolume, labels: &[u32]) -> Vec<Corner> {
         .collect()
 }
 
-/// The voxels of each cell of `wanted`, in scan order.
-fn cell_voxels(volume: &LabelVolume, wanted: &BTreeSet<u32>) -> BTreeMap<u32, Vec<[i64; 3]>> {
-    let wanted: Vec<u32> = wanted.iter().copied().collect();
+/// The voxels of each cell of `wanted` (sorted), in scan order.
+fn cell_voxels(volume: &LabelVolume, wanted: &[u32]) -> BTreeMap<u32, Vec<[i64; 3]>> {
     let mut voxels: BTreeMap<u32, Vec<[i64; 3]>> = BTreeMap::new();
-    for (index, label) in volume.voxels_labelled(&wanted) {
+    for (index, label) in volume.voxels_labelled(wanted) {
         let v = volume.voxel_of(index);
         voxels.entry(label).or_default().push(v.map(|x| x as i64));
     }
@@ -72,16 +73,7 @@ fn window_tuples(
     voxels: &[[i64; 3]],
     radius: i64,
 ) -> BTreeMap<[u32; 4], ([f64; 3], u32)> {
-    let shape = volume.shape().map(|n| n as i64);
-    let bg = volume.background();
     let vs = volume.voxel_size();
-    let label = |p: [i64; 3]| -> u32 {
-        if (0..3).any(|a| p[a] < 0 || p[a] >= shape[a]) {
-            bg
-        } else {
-            volume.label(p[0] as usize, p[1] as usize, p[2] as usize)
-        }
-    };
     let mut tuples: BTreeMap<[u32; 4], ([f64; 3], u32)> = BTreeMap::new();
     let mut seen = Vec::with_capacity(8);
     for &v in voxels {
@@ -89,7 +81,7 @@ fn window_tuples(
         'window: for dz in -radius..=radius {
             for dy in -radius..=radius {
                 for dx in -radius..=radius {
-                    let l = label([v[0] + dx, v[1] + dy, v[2] + dz]);
+                    let l = volume.label_or_background([v[0] + dx, v[1] + dy, v[2] + dz]);
                     if !seen.contains(&l) {
                         seen.push(l);
                         if seen.len() > 4 {

@@ -22,7 +22,7 @@ use std::collections::{BTreeMap, BTreeSet, HashSet};
 use super::AdjacencyComplex;
 use super::closed::close_with_exterior;
 use crate::Result;
-use crate::analysis::{CellStats, Corner, Wall};
+use crate::analysis::{CellStats, Corner, Wall, walled_labels};
 use crate::complex::orient3d;
 
 /// The outcome of [`attach_missing_cells`].
@@ -57,16 +57,11 @@ pub fn attach_missing_cells(
     let (neighbours, corners_of) = image_links(walls, corners, background);
     let corner_positions: BTreeMap<[u32; 4], [f64; 3]> =
         corners.iter().map(|c| (c.labels, c.position)).collect();
-    let walled: BTreeSet<u32> = walls
-        .iter()
-        .filter(|w| w.labels[0] != w.labels[1])
-        .flat_map(|w| w.labels)
-        .filter(|&l| l != background)
-        .collect();
+    let walled = walled_labels(walls, background);
     let present: HashSet<u32> = out.labels.iter().copied().collect();
     let mut missing: Vec<&CellStats> = cells
         .iter()
-        .filter(|c| c.label != background && walled.contains(&c.label))
+        .filter(|c| walled.binary_search(&c.label).is_ok())
         .filter(|c| !present.contains(&c.label))
         .collect();
     missing.sort_by_key(|c| c.label);

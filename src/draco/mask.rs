@@ -100,13 +100,7 @@ impl<'a> TissueMask<'a> {
     }
 
     fn is_tissue_voxel(&self, v: [isize; 3]) -> bool {
-        let shape = self.volume.shape();
-        if (0..3).any(|a| v[a] < 0 || v[a] >= shape[a] as isize) {
-            return false;
-        }
-        self.volume
-            .label(v[0] as usize, v[1] as usize, v[2] as usize)
-            != self.volume.background()
+        self.volume.label_or_background(v.map(|x| x as i64)) != self.volume.background()
     }
 
     /// Whether `p` falls in a tissue voxel.

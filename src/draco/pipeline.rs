@@ -36,7 +36,9 @@ use super::sheet::{
     grow_sheet, is_sheet, optimize_sheet,
 };
 use super::triangulate::{InterfaceTriangulation, triangulate};
-use crate::analysis::{CellStats, Corner, ImageAdjacency, Wall, box_corners, near_corners};
+use crate::analysis::{
+    CellStats, Corner, ImageAdjacency, Wall, box_corners, near_corners, walled_labels,
+};
 use crate::complex::orient3d;
 use crate::geometry::delaunay::delaunay_3d;
 use crate::geometry::vec::{Vec3, norm, triangle_cross};
@@ -324,15 +326,10 @@ pub fn anchor_corners(input: DracoInput) -> Vec<Corner> {
     anchors.extend(box_corners(input.volume, input.corners));
     let background = input.volume.background();
     let anchored: HashSet<u32> = anchors.iter().flat_map(|c| c.labels).collect();
-    let mut unanchored: Vec<u32> = input
-        .walls
-        .iter()
-        .filter(|w| w.labels[0] != w.labels[1])
-        .flat_map(|w| w.labels)
-        .filter(|&l| l != background && !anchored.contains(&l))
+    let unanchored: Vec<u32> = walled_labels(input.walls, background)
+        .into_iter()
+        .filter(|l| !anchored.contains(l))
         .collect();
-    unanchored.sort_unstable();
-    unanchored.dedup();
     anchors.extend(near_corners(input.volume, &unanchored));
     anchors
 }
@@ -678,16 +675,7 @@ pub fn unmeshed_cells(
     let meshed = mesh.topology().cell_labels;
     let mut in_complex: Vec<u32> = complex.labels.clone();
     in_complex.sort_unstable();
-    let mut walled: Vec<u32> = input
-        .walls
-        .iter()
-        .filter(|w| w.labels[0] != w.labels[1])
-        .flat_map(|w| w.labels)
-        .filter(|&l| l != background)
-        .collect();
-    walled.sort_unstable();
-    walled.dedup();
-    walled
+    walled_labels(input.walls, background)
         .into_iter()
         .filter(|l| meshed.binary_search(l).is_err())
         .map(|label| UnmeshedCell {

@@ -232,6 +232,15 @@ impl LabelVolume {
         self.data.get(self.index(i, j, k))
     }
 
+    /// The label of voxel `v`, the background outside the image box.
+    pub fn label_or_background(&self, v: [i64; 3]) -> u32 {
+        if (0..3).any(|a| v[a] < 0 || v[a] >= self.shape[a] as i64) {
+            self.background
+        } else {
+            self.label(v[0] as usize, v[1] as usize, v[2] as usize)
+        }
+    }
+
     /// The voxel (i, j, k) of linear index `index`.
     pub fn voxel_of(&self, index: usize) -> [usize; 3] {
         let [nx, ny, _] = self.shape;
@@ -451,9 +460,12 @@ fn indices_labelled<T: Copy + Into<u32> + Sync>(data: &[T], wanted: &[u32]) -> V
     } else {
         Vec::new()
     };
-    let is_wanted = |l: u32| match table.get(l as usize) {
-        Some(&w) => w,
-        None => l <= max && table.is_empty() && wanted.binary_search(&l).is_ok(),
+    let is_wanted = |l: u32| {
+        if table.is_empty() {
+            wanted.binary_search(&l).is_ok()
+        } else {
+            table.get(l as usize).copied().unwrap_or(false)
+        }
     };
     data.par_chunks(CHUNK)
         .enumerate()

@@ -71,12 +71,12 @@ pub fn ray_to_surface(
 /// The label of the voxel nearest to `p` (the background outside the image box).
 fn label_at(volume: &LabelVolume, p: Vec3) -> u32 {
     let vs = volume.voxel_size();
-    let shape = volume.shape();
+    // `as` saturates: a finite position far outside the box stays outside it.
     let v: [f64; 3] = std::array::from_fn(|a| (p[a] / vs[a]).round());
-    if (0..3).any(|a| !(v[a] >= 0.0 && v[a] < shape[a] as f64)) {
+    if v.iter().any(|x| !x.is_finite()) {
         return volume.background();
     }
-    volume.label(v[0] as usize, v[1] as usize, v[2] as usize)
+    volume.label_or_background(v.map(|x| x as i64))
 }
 
 /// The outward unit normal of vertex `v` of `mesh`: the sum of the area vectors of its
